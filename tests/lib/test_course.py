@@ -1,8 +1,10 @@
-"""Instructor tooling errors that an instructor can act on."""
+"""Instructor tooling: errors an instructor can act on, and the pieces of class grading that need no kernel."""
 
+import nbformat
 import pytest
+from nbformat.v4 import new_code_cell, new_markdown_cell, new_notebook, new_output
 
-from mcsensors import course
+from mcsensors import course, sandbox
 
 
 def test_outside_the_course_root(tmp_path):
@@ -21,7 +23,102 @@ def test_no_submissions_found(tmp_path):
         course.autograde(tmp_path, tmp_path / "missing")
 
 
+def test_unknown_sandbox_mode(tmp_path):
+    (tmp_path / "nbgrader_config.py").write_text("")
+    (tmp_path / "solutions" / "01_x").mkdir(parents=True)
+    (tmp_path / "subs" / "alice" / "01_x").mkdir(parents=True)
+    (tmp_path / "subs" / "alice" / "01_x" / "01_x.ipynb").write_text("{}")
+    with pytest.raises(course.CourseError, match="sandbox must be"):
+        course.autograde(tmp_path, tmp_path / "subs", sandbox="maybe")
+
+
 def test_cli_reports_errors(tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
     assert course.main(["autograde", "nowhere"]) == 2
     assert "nbgrader_config.py" in capsys.readouterr().err
+
+
+def test_progress_every_ten_percent_when_not_on_a_terminal():
+    said = []
+    bar = course._Progress(40, say=said.append, live=False)
+    for i in range(40):
+        bar.advance(failed=int(i == 7))
+    bar.close()
+    assert len(said) == 11
+    assert said[-1].startswith("[" + "#" * 28 + "]") and "40/40" in said[-1] and "100%" in said[-1]
+    assert "1 failed" in said[-1] and "left" in said[5]
+
+
+def test_batches_cover_every_submission_once():
+    found = {"01_a": [f"s{i}" for i in range(40)], "02_b": ["x", "y"]}
+    batches = course._batches(found, jobs=2)
+    assert sorted((a, s) for a, ss in batches for s in ss) == sorted((a, s) for a, ss in found.items() for s in ss)
+    assert max(len(ss) for _, ss in batches) == 7          # ~3 batches per worker, at most 8
+    assert len(course._batches({"01_a": ["s"]}, jobs=8)) == 1
+    assert [len(ss) for _, ss in course._batches(found, jobs=1)] == [40, 2]
+
+
+def test_preprocessor_lists():
+    auto = course._autograde_preprocessors()
+    assert auto[0] == "mcsensors.sandbox.SandboxedExecute"
+    assert "nbgrader.preprocessors.saveautogrades.SaveAutoGrades" in auto
+    assert not any(p.endswith(".Execute") for p in auto)
+    fb = course._feedback_preprocessors()
+    assert fb.index("mcsensors.sandbox.HideHiddenTests") == fb.index(
+        next(p for p in fb if p.endswith("GetGrades"))) + 1
+
+
+def _write(nb, path):
+    path.parent.mkdir(parents=True, exist_ok=True)
+    nbformat.write(nb, path)
+
+
+def test_flag_suspicious(tmp_path):
+    locked = new_code_cell("import socket  # a test cell: replaced when grading", id="t1-tests")
+    locked.metadata["nbgrader"] = {"grade": True, "solution": False, "locked": True, "points": 1,
+                                   "grade_id": "t1-tests"}
+    clean = new_notebook(cells=[new_code_cell("x = np.mean([1, 2])", id="a1"), locked])
+    sneaky = new_notebook(cells=[new_code_cell("get_ipython().run_cell = None\nopen('/etc/passwd')", id="a1"),
+                                 locked])
+    _write(clean, tmp_path / "alice" / "01_x" / "01_x.ipynb")
+    _write(sneaky, tmp_path / "bob" / "01_x" / "01_x.ipynb")
+    (tmp_path / "alice" / "01_x" / "timestamp.txt").write_text("2026-01-01 00:00:00 UTC")
+    (tmp_path / "carol" / "01_x" / "mcsensors").mkdir(parents=True)
+    (tmp_path / "carol" / "01_x" / "mcsensors" / "grading.py").write_text("")
+    _write(clean, tmp_path / "carol" / "01_x" / "01_x.ipynb")
+    (tmp_path / "dave" / "01_x").mkdir(parents=True)
+    (tmp_path / "dave" / "01_x" / "01_x.ipynb").write_text("not json")
+    flags = course.flag_suspicious(tmp_path)
+    who = {s: w for s, _, _, w in flags}
+    assert "alice" not in who
+    assert "get_ipython" in who["bob"] and "paths outside its folder" in who["bob"]
+    assert "mcsensors/grading.py" in who["carol"]
+    assert "unreadable" in who["dave"]
+    assert course.flag_suspicious(tmp_path, known={"02_y"}) == []
+
+
+def test_hide_hidden_tests():
+    cell = new_code_cell("assert f(1) == 1\n### BEGIN HIDDEN TESTS\nassert f(2) == 4, 'f(2) is wrong'\n"
+                         "### END HIDDEN TESTS\nprint('done')", id="t1-tests")
+    cell.outputs = [new_output("stream", name="stdout", text="caller's code: assert f(2) == 4\n"),
+                    new_output("error", ename="AssertionError", evalue="f(2) is wrong",
+                               traceback=["----> 3 assert f(2) == 4, 'f(2) is wrong'", "AssertionError: f(2) is wrong"])]
+    visible = new_markdown_cell("no hidden tests here")
+    nb = new_notebook(cells=[cell, visible])
+    pp = sandbox.HideHiddenTests()
+    nb, _ = pp.preprocess(nb, {})
+    src = nb.cells[0].source
+    assert "f(2)" not in src and "assert f(1) == 1" in src and "print('done')" in src
+    assert "(hidden tests not shown)" in src
+    assert [o.output_type for o in nb.cells[0].outputs] == ["error"]
+    assert nb.cells[0].outputs[0].traceback == ["AssertionError: f(2) is wrong"]
+    assert nb.cells[1].source == "no hidden tests here"
+
+
+def test_describe_the_sandbox():
+    weak = sandbox.Probe(landlock_abi=0, root=False, namespaces=False, capabilities=False)
+    text = sandbox.describe(weak, sandbox.Limits(cpu_seconds=10))
+    assert "10 s CPU" in text and "files: NOT confined" in text and "network: NOT restricted" in text
+    strong = sandbox.Probe(landlock_abi=7, root=True, namespaces=True, capabilities=True)
+    text = sandbox.describe(strong)
+    assert "network: none" in text and "all capabilities dropped" in text
