@@ -14,7 +14,7 @@ PYTEST_ARGS ?=
 export PATH := $(CURDIR)/$(BIN):$(PATH)
 
 .DEFAULT_GOAL := help
-.PHONY: help lab test setup lock exercises autograde feedback grades clean
+.PHONY: help lab test setup lock exercises autograde feedback dryrun clean
 
 help:
 	@echo "make lab        set up .venv (first time only) and open JupyterLab on lectures/"
@@ -22,7 +22,9 @@ help:
 	@echo "make test       set up .venv (first time only) and run the whole test suite"
 	@echo "make exercises  instructors: regenerate exercises/ from solutions/ with nbgrader"
 	@echo "make autograde SUBMISSIONS=<dir>   grade <dir>/<student>/<assignment>/*.ipynb, write grades.csv"
-	@echo "make feedback   instructors: HTML feedback for every autograded submission"
+	@echo "                (JOBS=N parallel batches, default one per core; SANDBOX=auto|require|landlock|off)"
+	@echo "make feedback   instructors: HTML feedback (hidden tests removed), grades CSV, per-task summary"
+	@echo "make dryrun     instructors: grade a generated class of STUDENTS (40) per assignment, serial vs parallel"
 	@echo "make lock       refresh requirements.lock after editing pyproject.toml"
 	@echo "make clean      remove .venv, caches and grading output"
 
@@ -68,13 +70,23 @@ exercises: $(STAMP)
 		echo "released $$a -> exercises/$$a"; \
 	done
 
+# Grading runs JOBS batches at once (default: one per core) inside the sandbox of
+# lib/mcsensors/sandbox.py; SANDBOX=off grades unconfined (see INSTRUCTORS.md).
+JOBS ?=
+SANDBOX ?= auto
+STUDENTS ?= 40
+
 autograde: $(STAMP)
 	@test -n "$(SUBMISSIONS)" || { echo "usage: make autograde SUBMISSIONS=<dir with <student>/<assignment>/*.ipynb>"; exit 2; }
-	$(BIN)/python -m mcsensors.course autograde "$(SUBMISSIONS)"
+	$(BIN)/python -m mcsensors.course autograde "$(SUBMISSIONS)" --sandbox=$(SANDBOX) $(if $(JOBS),--jobs=$(JOBS))
 
 feedback: $(STAMP)
-	$(BIN)/python -m mcsensors.course feedback
+	$(BIN)/python -m mcsensors.course feedback $(if $(SUBMISSIONS),--submissions "$(SUBMISSIONS)")
+
+dryrun: $(STAMP)
+	$(BIN)/python -m mcsensors.course dryrun --students $(STUDENTS) $(if $(JOBS),--jobs=$(JOBS))
 
 clean:
-	rm -rf $(VENV) .pytest_cache autograded feedback submitted gradebook.db grades.csv
+	rm -rf $(VENV) .pytest_cache autograded feedback submitted gradebook.db grades.csv \
+		grades-summary.csv grades-summary.png grades-flags.csv
 	find . -name __pycache__ -prune -exec rm -rf {} +

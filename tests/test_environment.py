@@ -38,3 +38,23 @@ def test_lock_file_pins_every_dependency():
     missing = [n for n in names if n not in pinned]
     assert not missing, f"requirements.lock lacks {missing}: run `make lock`"
 
+
+
+def test_xdist_keeps_a_group_on_one_worker(tmp_path):
+    """`make test` relies on --dist loadgroup to grade each round-trip class once."""
+    import subprocess
+    import sys
+
+    (tmp_path / "test_groups.py").write_text(
+        "import os, pytest\n"
+        "@pytest.mark.parametrize('i', [pytest.param(i, marks=pytest.mark.xdist_group(f'g{i % 2}'))"
+        " for i in range(8)])\n"
+        "def test_where(i, tmp_path_factory):\n"
+        "    out = tmp_path_factory.getbasetemp().parent.parent / f'ran-{i}'\n"
+        "    out.write_text(os.environ['PYTEST_XDIST_WORKER'])\n")
+    subprocess.run([sys.executable, "-m", "pytest", "-q", "-n", "2", "--dist", "loadgroup", "-p", "no:cacheprovider",
+                    f"--basetemp={tmp_path / 'base'}", str(tmp_path / "test_groups.py")],
+                   cwd=tmp_path, check=True, capture_output=True)
+    worker = {i: (tmp_path / f"ran-{i}").read_text() for i in range(8)}
+    assert len({worker[i] for i in (0, 2, 4, 6)}) == 1 and len({worker[i] for i in (1, 3, 5, 7)}) == 1, (
+        f"xdist split a group across workers ({worker}): pin a pytest/pytest-xdist pair that honours xdist_group")

@@ -276,11 +276,18 @@ def _html_text(path: Path) -> str:
 def test_feedback_does_not_reveal_hidden_tests(hostile_class):
     root = hostile_class["root"]
     hidden = _hidden_lines()
-    # nbgrader's own feedback does show them: the check below can see a leak
+    # nbgrader's own feedback preprocessors do show them: the check below can see a leak
     course.nbgrader(root, "generate_feedback", A, "--force", "--log-level=WARN", "--student=blank",
-                    "--CourseDirectory.feedback_directory=plain-feedback")
+                    "--CourseDirectory.feedback_directory=plain-feedback",
+                    "--GenerateFeedback.preprocessors=nbgrader.preprocessors.GetGrades",
+                    "--GenerateFeedback.preprocessors=nbconvert.preprocessors.CSSHTMLHeaderPreprocessor")
     plain = _html_text(root / "plain-feedback" / "blank" / A / NB.replace(".ipynb", ".html"))
     assert any(line in plain for line in hidden)
+    # ... and the course's nbgrader_config.py hides them from a plain `nbgrader generate_feedback` too
+    course.nbgrader(root, "generate_feedback", A, "--force", "--log-level=WARN", "--student=blank",
+                    "--CourseDirectory.feedback_directory=config-feedback")
+    configured = _html_text(root / "config-feedback" / "blank" / A / NB.replace(".ipynb", ".html"))
+    assert not [line for line in hidden if line in configured]
     out = course.feedback(root, [A])
     pages = sorted(out.glob(f"*/{A}/*.html"))
     assert {p.parent.parent.name for p in pages} == set(hostile_class["scores"])
@@ -335,6 +342,11 @@ def plain_serial(hostile_class, tmp_path_factory):
 
     def build(tmp):
         root = _course(tmp)
+        # nbgrader_config.py switches the sandbox on; this baseline is nbgrader's own Execute.
+        with open(root / "nbgrader_config.py", "a") as f:
+            f.write("\nfrom nbgrader.converters import Autograde\n"
+                    "c.Autograde.autograde_preprocessors = "
+                    "Autograde.class_traits()['autograde_preprocessors'].default()\n")
         cls = tmp / "class"
         for s in PLAIN:
             shutil.copytree(hostile_class["cls"] / s, cls / s)
