@@ -24,7 +24,8 @@ help:
 	@echo "make autograde SUBMISSIONS=<dir>   grade <dir>/<student>/<assignment>/*.ipynb, write grades.csv"
 	@echo "                (JOBS=N parallel batches, default one per core; SANDBOX=auto|require|landlock|off)"
 	@echo "make feedback   instructors: HTML feedback (hidden tests removed), grades CSV, per-task summary"
-	@echo "make dryrun     instructors: grade a generated class of STUDENTS (40) per assignment, serial vs parallel"
+	@echo "make dryrun     instructors: grade a generated class of STUDENTS (40) per assignment"
+	@echo "                (SERIAL=1 grades it a second time with one worker and compares)"
 	@echo "make lock       refresh requirements.lock after editing pyproject.toml"
 	@echo "make clean      remove .venv, caches and grading output"
 
@@ -84,7 +85,7 @@ feedback: $(STAMP)
 	$(BIN)/python -m mcsensors.course feedback $(if $(SUBMISSIONS),--submissions "$(SUBMISSIONS)")
 
 dryrun: $(STAMP)
-	$(BIN)/python -m mcsensors.course dryrun --students $(STUDENTS) $(if $(JOBS),--jobs=$(JOBS))
+	$(BIN)/python -m mcsensors.course dryrun --students $(STUDENTS) $(if $(JOBS),--jobs=$(JOBS)) $(if $(SERIAL),--serial)
 
 clean:
 	rm -rf $(VENV) .pytest_cache autograded feedback submitted gradebook.db grades.csv \

@@ -325,6 +325,9 @@ def autograde(root=".", submissions=None, assignment_names=None, *, timeout: int
                  f"with {jobs} worker(s); {desc}")
         executed = _execute(root, sub, found, work, jobs, timeout, sandbox, lim, progress, run)
         run.executed_seconds = time.monotonic() - t0
+        broken = [why for _, _, why in run.failed if "SandboxError" in why]
+        if broken and not executed:
+            raise CourseError(f"no submission could be graded: {broken[0]}")
         t1 = time.monotonic()
         _record(root, sub, found, executed, work)
         run.recorded_seconds = time.monotonic() - t1
@@ -432,6 +435,9 @@ def _execute(root, sub, found, work, jobs, timeout, sandbox, lim, progress, run)
 
 def _first_error(log: str) -> str:
     for line in log.splitlines():
+        if "SandboxError" in line:  # the grader's set-up failed: say so before anything else
+            return line.strip()[line.find("SandboxError"):][:400]
+    for line in log.splitlines():
         if "ERROR" in line or "Error" in line:
             return line.strip()[:200]
     return log.strip().splitlines()[-1][:200] if log.strip() else "no output"
@@ -453,22 +459,25 @@ def _record(root: Path, sub: Path, found: dict, executed: dict, work: Path) -> N
                  "--Execute.enabled=False", "--ClearOutput.enabled=False")
 
 
-def scores(root=".", assignment_names=None) -> list[Score]:
-    """Autograded scores in the gradebook, one per student and assignment."""
-    from nbgrader.api import Gradebook
+def _graded_assignments(root, assignment_names=None):
+    """Yield ``(gradebook, name, assignment)`` for each named assignment the gradebook knows."""
+    from nbgrader.api import Gradebook, MissingEntry
 
     root = _root(root)
-    out = []
     with Gradebook(f"sqlite:///{root / 'gradebook.db'}") as gb:
         for a in assignment_names or assignments(root):
             try:
                 assignment = gb.find_assignment(a)
-            except Exception:
+            except MissingEntry:
                 continue
-            for s in assignment.submissions:
-                out.append(Score(s.student.id, a, float(s.code_score), float(s.max_code_score),
-                                 bool(s.needs_manual_grade)))
-    return out
+            yield gb, a, assignment
+
+
+def scores(root=".", assignment_names=None) -> list[Score]:
+    """Autograded scores in the gradebook, one per student and assignment."""
+    return [Score(s.student.id, a, float(s.code_score), float(s.max_code_score), bool(s.needs_manual_grade))
+            for _, a, assignment in _graded_assignments(root, assignment_names)
+            for s in assignment.submissions]
 
 
 def export_grades(root=".", csv_path="grades.csv") -> Path:
@@ -531,34 +540,28 @@ class TaskSummary:
 
 def summarise(root=".", assignment_names=None) -> list[TaskSummary]:
     """Mean, spread and failures of every autograded test cell, from the gradebook."""
-    from nbgrader.api import Gradebook
+    from nbgrader.api import MissingEntry
 
-    root = _root(root)
     out = []
-    with Gradebook(f"sqlite:///{root / 'gradebook.db'}") as gb:
-        for a in assignment_names or assignments(root):
-            try:
-                assignment = gb.find_assignment(a)
-            except Exception:
-                continue
-            for nb in assignment.notebooks:
-                for gc in nb.grade_cells:
-                    if gc.cell_type != "code":
+    for gb, a, assignment in _graded_assignments(root, assignment_names):
+        for nb in assignment.notebooks:
+            for gc in nb.grade_cells:
+                if gc.cell_type != "code":
+                    continue
+                vals = []
+                for s in assignment.submissions:
+                    try:
+                        g = gb.find_grade(gc.name, nb.name, a, s.student.id)
+                    except MissingEntry:
                         continue
-                    vals = []
-                    for s in assignment.submissions:
-                        try:
-                            g = gb.find_grade(gc.name, nb.name, a, s.student.id)
-                        except Exception:
-                            continue
-                        vals.append(float(g.score or 0.0))
-                    if not vals:
-                        continue
-                    m = sum(vals) / len(vals)
-                    sd = math.sqrt(sum((v - m) ** 2 for v in vals) / len(vals))
-                    mx = float(gc.max_score)
-                    out.append(TaskSummary(a, gc.name, mx, len(vals), m, sd,
-                                           sum(v >= mx for v in vals), sum(v <= 0 for v in vals)))
+                    vals.append(float(g.score or 0.0))
+                if not vals:
+                    continue
+                m = sum(vals) / len(vals)
+                sd = math.sqrt(sum((v - m) ** 2 for v in vals) / len(vals))
+                mx = float(gc.max_score)
+                out.append(TaskSummary(a, gc.name, mx, len(vals), m, sd,
+                                       sum(v >= mx for v in vals), sum(v <= 0 for v in vals)))
     return out
 
 

@@ -55,7 +55,8 @@ import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
-__all__ = ["Limits", "Probe", "probe", "describe", "landlock_abi", "SandboxedExecute", "HideHiddenTests"]
+__all__ = ["Limits", "Probe", "SandboxError", "probe", "describe", "landlock_abi", "SandboxedExecute",
+           "HideHiddenTests"]
 
 KERNEL_NAME = "mcsensors-sandbox"
 
@@ -97,6 +98,10 @@ _PR_SET_PDEATHSIG, _PR_CAPBSET_DROP, _PR_SET_SECUREBITS = 1, 24, 28
 _PR_SET_NO_NEW_PRIVS, _PR_CAP_AMBIENT, _PR_CAP_AMBIENT_CLEAR_ALL = 38, 47, 4
 # NOROOT, NO_SETUID_FIXUP, KEEP_CAPS_LOCKED, NO_CAP_AMBIENT_RAISE, each with its lock bit
 _SECUREBITS_LOCKDOWN = 0x01 | 0x02 | 0x04 | 0x08 | 0x20 | 0x40 | 0x80
+
+
+class SandboxError(RuntimeError):
+    """The sandbox itself failed (not a student's code): grading must stop, not score zero."""
 
 
 class _RulesetAttr(ctypes.Structure):
@@ -525,10 +530,19 @@ def launch(argv=None) -> int:
     ipc_fd = os.open(cfg["ipc_dir"], os.O_PATH | os.O_DIRECTORY) if cfg.get("ipc_dir") else None
     work_fd = os.open(work_src, os.O_RDONLY | os.O_DIRECTORY)
     work_src = Path(f"/proc/self/fd/{work_fd}")
-    for d, size in (("/tmp", f"{int(cfg['limits']['tmp_mb'])}m"), ("/var/tmp", "1m"), ("/run", "1m"),
-                    ("/dev/shm", "1m")):
-        if os.path.isdir(d) and not os.path.islink(d):
-            _mount("tmpfs", d, "tmpfs", _MS_NOSUID | _MS_NODEV, f"size={size},mode=1777")
+    masked = [(d, size) for d, size in (("/tmp", f"{int(cfg['limits']['tmp_mb'])}m"), ("/var/tmp", "1m"),
+                                        ("/run", "1m"), ("/dev/shm", "1m"))
+              if os.path.isdir(d) and not os.path.islink(d)]
+    # readable trees that live below a masked folder (a clone of the course in /tmp: its .venv and
+    # mcsensors) are bound back into place, or the kernel could not even find its Python
+    keep = [(p, os.open(p, os.O_PATH | os.O_DIRECTORY)) for p, _ in cfg.get("read_paths") or []
+            if any(p.startswith(d + "/") for d, _ in masked) and os.path.isdir(p)]
+    for d, size in masked:
+        _mount("tmpfs", d, "tmpfs", _MS_NOSUID | _MS_NODEV, f"size={size},mode=1777")
+    for p, fd in keep:
+        os.makedirs(p, exist_ok=True)
+        _mount(f"/proc/self/fd/{fd}", p, None, _MS_BIND | _MS_REC)
+        os.close(fd)
     if ipc_fd is not None:
         os.mkdir("/tmp/.ipc", 0o700)
         _mount(f"/proc/self/fd/{ipc_fd}", "/tmp/.ipc", None, _MS_BIND)
@@ -810,7 +824,14 @@ def _make_preprocessors():
                         break
                     except (DeadKernelError, CellTimeoutError, RuntimeError, TimeoutError) as e:
                         idx = self._current
-                        if idx is None or idx < start:  # died at start-up or while replaying
+                        if idx is None and start == 0:
+                            # nothing of the student's has run yet: the grader's set-up is at fault,
+                            # and a zero would hide it (every notebook would score nothing)
+                            raise SandboxError(
+                                f"the sandboxed kernel did not start ({type(e).__name__}: {e}); no student "
+                                f"code had run. Check the sandbox with `python -m mcsensors.sandbox`, or "
+                                f"grade with --sandbox=off to see whether the sandbox is the cause") from e
+                        if idx is None or idx < start:  # died while restarting or replaying
                             for c in cells[start:]:
                                 self._fail(c, "KernelDied", "the kernel could not be (re)started; not run")
                             self.log.error("kernel failed at start-up or replay: %s", e)

@@ -392,6 +392,21 @@ def test_regrading_keeps_manual_grades_and_gives_the_same_grade(plain_serial, tm
         assert gb.find_grade("01-t1-tests", A, A, "full2").needs_manual_grade  # flagged for review, not replaced
 
 
+@pytest.mark.xdist_group("class-hostile")
+def test_plain_nbgrader_uses_the_sandbox_through_the_config(hostile_class, tmp_path):
+    """The formgrader's Autograde button runs `nbgrader autograde` with nbgrader_config.py: sandboxed too."""
+    root = _course(tmp_path)
+    cls = tmp_path / "class"
+    for s in ("full1", "blank", "hostile_skips_tests"):
+        shutil.copytree(hostile_class["cls"] / s, cls / s)
+    course.nbgrader(root, "autograde", A, "--force", "--log-level=WARN", f"--Execute.timeout={CELL_TIMEOUT}",
+                    f"--CourseDirectory.submitted_directory={cls}")
+    got = {s.student: s for s in course.scores(root, [A])}
+    assert got["full1"].code_score == got["full1"].max_code_score > 0
+    assert got["blank"].code_score == 0
+    assert got["hostile_skips_tests"].code_score == 0, "plain nbgrader's Execute would give this full marks"
+
+
 # ---- an unprivileged grader: Landlock and limits only ------------------------------------------
 
 @needs_landlock

@@ -208,3 +208,28 @@ def test_processes_left_behind_are_killed(namespaces, tmp_path):
         except OSError:
             pass
     assert alive == []
+
+
+@needs_landlock
+@pytest.mark.slow
+@pytest.mark.parametrize("namespaces", MODES)
+def test_readable_trees_below_tmp_stay_readable(namespaces, tmp_path, monkeypatch):
+    """A clone of the course in /tmp (its .venv, mcsensors, data) must stay visible under the private /tmp."""
+    lib = tmp_path / "lib"
+    lib.mkdir()
+    (lib / "note.txt").write_text("visible")
+    plain = sandbox.read_paths
+    monkeypatch.setattr(sandbox, "read_paths", lambda forbidden=(): plain(forbidden) + [(str(lib), "ro")])
+    nb = _run([f"print(open({str(lib / 'note.txt')!r}).read())", f"open({str(lib / 'new.txt')!r}, 'w')"],
+              tmp_path, namespaces=namespaces)
+    assert _text(nb.cells[0]).strip() == "visible"
+    assert _errors(nb.cells[1]) in (["PermissionError"], ["OSError"])
+
+
+@needs_landlock
+@pytest.mark.slow
+def test_a_kernel_that_cannot_start_stops_the_grading(tmp_path, monkeypatch):
+    """Nothing readable, no Python: every notebook would score zero, so it is an error instead."""
+    monkeypatch.setattr(sandbox, "read_paths", lambda forbidden=(): [])
+    with pytest.raises(sandbox.SandboxError, match="did not start.*no student code had run"):
+        _run(["print('never')"], tmp_path, namespaces=False)

@@ -12,11 +12,15 @@ def test_outside_the_course_root(tmp_path):
         course.assignments(tmp_path)
 
 
-def test_no_submissions_found(tmp_path):
+def _course_with_one_submission(tmp_path, submitted_as):
     (tmp_path / "nbgrader_config.py").write_text("")
     (tmp_path / "solutions" / "01_x").mkdir(parents=True)
-    (tmp_path / "subs" / "alice" / "99_unknown").mkdir(parents=True)
-    (tmp_path / "subs" / "alice" / "99_unknown" / "a.ipynb").write_text("{}")
+    (tmp_path / "subs" / "alice" / submitted_as).mkdir(parents=True)
+    (tmp_path / "subs" / "alice" / submitted_as / "a.ipynb").write_text("{}")
+
+
+def test_no_submissions_found(tmp_path):
+    _course_with_one_submission(tmp_path, "99_unknown")
     with pytest.raises(course.CourseError, match="no submissions found"):
         course.autograde(tmp_path, tmp_path / "subs")
     with pytest.raises(course.CourseError, match="does not exist"):
@@ -24,10 +28,7 @@ def test_no_submissions_found(tmp_path):
 
 
 def test_unknown_sandbox_mode(tmp_path):
-    (tmp_path / "nbgrader_config.py").write_text("")
-    (tmp_path / "solutions" / "01_x").mkdir(parents=True)
-    (tmp_path / "subs" / "alice" / "01_x").mkdir(parents=True)
-    (tmp_path / "subs" / "alice" / "01_x" / "01_x.ipynb").write_text("{}")
+    _course_with_one_submission(tmp_path, "01_x")
     with pytest.raises(course.CourseError, match="sandbox must be"):
         course.autograde(tmp_path, tmp_path / "subs", sandbox="maybe")
 
@@ -122,3 +123,11 @@ def test_describe_the_sandbox():
     strong = sandbox.Probe(landlock_abi=7, root=True, namespaces=True, capabilities=True)
     text = sandbox.describe(strong)
     assert "network: none" in text and "all capabilities dropped" in text
+
+
+def test_a_broken_sandbox_is_named_in_the_failure():
+    log = ("[AutogradeApp | ERROR] There was an error processing assignment: /x\n"
+           "Traceback (most recent call last):\n"
+           "mcsensors.sandbox.SandboxError: the sandboxed kernel did not start (DeadKernelError: gone); no student\n")
+    assert course._first_error(log).startswith("SandboxError: the sandboxed kernel did not start")
+    assert course._first_error("[AutogradeApp | ERROR] boom\n") == "[AutogradeApp | ERROR] boom"
