@@ -53,7 +53,7 @@ from scipy.spatial.transform import Rotation
 
 from . import accelerometer, noise, static
 from .optimize import levenberg_marquardt
-from .triaxial import TriaxialCalibration, check_samples
+from .triaxial import TriaxialCalibration, check_samples, parameter_table
 
 __all__ = [
     "PARAM_NAMES", "model_matrices", "param_names", "h_g", "raw_from_rate",
@@ -641,10 +641,7 @@ class GyroCalibration:
 
     def as_table(self) -> str:
         """Parameters with their 1σ, one per line."""
-        lines = [f"{'parameter':>10} {'value':>14} {'1 sigma':>12}"]
-        for n, v, s in zip(self.param_names, self.params, self.std):
-            lines.append(f"{n:>10} {v:14.6g} {s:12.3g}")
-        return "\n".join(lines)
+        return parameter_table(self.param_names, self.params, self.std)
 
 
 def _gravity_directions(acc, bounds, gravity_samples):

@@ -48,6 +48,7 @@ __all__ = [
     "misalignment_matrix",
     "model_matrices",
     "param_names",
+    "parameter_table",
 ]
 
 #: Names of the parameters of each model, in the order of ``Θ``.
@@ -306,10 +307,23 @@ class TriaxialCalibration:
 
     def as_table(self) -> str:
         """The parameters with their 1σ, one per line, for printing."""
-        rows = [f"{'param':>8}  {'value':>12}  {'1 sigma':>10}"]
-        for n, v, s in zip(self.param_names, self.params, self.std):
-            rows.append(f"{n:>8}  {v:12.6g}  {s:10.3g}")
-        return "\n".join(rows)
+        return parameter_table(self.param_names, self.params, self.std)
+
+
+def parameter_table(names, values, std) -> str:
+    """Parameters with their 1σ, one per line (the ``as_table`` of every calibration result).
+
+    Examples
+    --------
+    >>> print(parameter_table(["s_x", "b'_x"], [1.002, -0.031], [1e-4, 2e-3]))
+       param         value     1 sigma
+         s_x         1.002      0.0001
+        b'_x        -0.031       0.002
+    """
+    rows = [f"{'param':>8}  {'value':>12}  {'1 sigma':>10}"]
+    for n, v, s in zip(names, values, std):
+        rows.append(f"{n:>8}  {v:12.6g}  {s:10.3g}")
+    return "\n".join(rows)
 
 
 def _model(p, x, model):
