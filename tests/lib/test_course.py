@@ -1,10 +1,14 @@
 """Instructor tooling: errors an instructor can act on, and the pieces of class grading that need no kernel."""
 
+from pathlib import Path
+
 import nbformat
 import pytest
 from nbformat.v4 import new_code_cell, new_markdown_cell, new_notebook, new_output
 
 from mcsensors import course, sandbox
+
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def test_outside_the_course_root(tmp_path):
@@ -67,6 +71,20 @@ def test_preprocessor_lists():
     fb = course._feedback_preprocessors()
     assert fb.index("mcsensors.sandbox.HideHiddenTests") == fb.index(
         next(p for p in fb if p.endswith("GetGrades"))) + 1
+
+
+def test_nbgrader_config_names_the_same_preprocessors():
+    """nbgrader_config.py (formgrader, plain nbgrader) and course.py (make autograde) must agree,
+    also after an nbgrader upgrade changes its defaults."""
+    from traitlets.config import Config
+
+    c = Config()
+    exec(compile((ROOT / "nbgrader_config.py").read_text(), "nbgrader_config.py", "exec"),
+         {"get_config": lambda: c, "__file__": str(ROOT / "nbgrader_config.py")})
+    last = [p.rsplit(".", 1)[-1] for p in c.Autograde.autograde_preprocessors]
+    assert last == [p.rsplit(".", 1)[-1] for p in course._autograde_preprocessors()]
+    last = [p.rsplit(".", 1)[-1] for p in c.GenerateFeedback.preprocessors]
+    assert last == [p.rsplit(".", 1)[-1] for p in course._feedback_preprocessors()]
 
 
 def _write(nb, path):
