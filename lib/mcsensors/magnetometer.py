@@ -56,6 +56,7 @@ from .triaxial import (
     check_samples,
     default_x0,
     fit_norm,
+    free_covariance,
     model_matrices,
     param_names,
 )
@@ -885,16 +886,7 @@ def calibrate(samples, model: str = "diagonal", field_norm: float | None = None,
     u = np.einsum("ij,nj->ni", A, x + b)                  # calibrated readings
     u /= np.linalg.norm(u, axis=1, keepdims=True)          # … and their directions
     one_hemi, axis = _hemisphere(u)
-    dof = max(len(x) - int(free.sum()), 1)
-    sigma2 = float(r @ r) / dof
-    std = np.full(len(names), np.inf)
-    covariance = np.full((len(names), len(names)), np.nan)
-    try:
-        C = np.linalg.inv(Jf) * sigma2
-        covariance[np.ix_(free, free)] = C
-        std[free] = np.sqrt(np.clip(np.diag(C), 0, None))
-    except np.linalg.LinAlgError:
-        pass
+    std, covariance = free_covariance(JtJ, r, free, len(x))
     if one_hemi or rel_cond < 1e-2:
         where = (f"all calibrated directions lie in one hemisphere (around {np.round(axis, 2)})" if one_hemi
                  else "the directions are poorly spread")

@@ -45,6 +45,7 @@ __all__ = [
     "default_x0",
     "distinct_orientations",
     "fit_norm",
+    "free_covariance",
     "misalignment_matrix",
     "model_matrices",
     "param_names",
@@ -326,6 +327,34 @@ def parameter_table(names, values, std) -> str:
     return "\n".join(rows)
 
 
+def free_covariance(JtJ, r, free, n_samples):
+    """1σ and covariance of a least-squares fit whose parameters ``~free`` were held fixed.
+
+    ``σ² = ‖r‖² / (n_samples − n_free)`` times the inverse of the free block of ``JᵀJ``;
+    fixed parameters get ``std = inf`` and ``NaN`` covariance, as does every
+    parameter when that block is singular.
+
+    Examples
+    --------
+    >>> JtJ = np.diag([4.0, 1.0])
+    >>> r = np.array([0.1, -0.1, 0.2, 0.0])
+    >>> std, cov = free_covariance(JtJ, r, np.array([True, False]), n_samples=4)
+    >>> np.round(std, 4)
+    array([0.0707,    inf])
+    """
+    n = len(free)
+    std = np.full(n, np.inf)
+    covariance = np.full((n, n), np.nan)
+    sigma2 = float(r @ r) / max(n_samples - int(np.sum(free)), 1)
+    try:
+        cov = np.linalg.inv(JtJ[np.ix_(free, free)]) * sigma2
+    except np.linalg.LinAlgError:
+        return std, covariance
+    covariance[np.ix_(free, free)] = cov
+    std[free] = np.sqrt(np.clip(np.diag(cov), 0, None))
+    return std, covariance
+
+
 def _model(p, x, model):
     """``h = T K (x' + b')`` and the pieces the Jacobian reuses."""
     T, K, b = model_matrices(p, model)
@@ -485,17 +514,7 @@ def fit_norm(samples, target_norm: float, model: str = "diagonal", x0=None, *,
     d[d == 0] = 1.0
     sv = np.sqrt(np.clip(np.linalg.eigvalsh(JtJ / np.outer(d, d)), 0, None))[::-1]
     rank = int(np.sum(sv > sv[0] * 1e-6))
-    dof = max(len(x) - int(free.sum()), 1)
-    sigma2 = float(r @ r) / dof
-    std = np.full(len(names), np.inf)
-    covariance = np.full((len(names), len(names)), np.nan)
-    Jf = JtJ[np.ix_(free, free)]
-    try:
-        cov = np.linalg.inv(Jf) * sigma2
-        covariance[np.ix_(free, free)] = cov
-        std[free] = np.sqrt(np.clip(np.diag(cov), 0, None))
-    except np.linalg.LinAlgError:
-        pass
+    std, covariance = free_covariance(JtJ, r, free, len(x))
     # Coverage is judged on the calibrated directions: raw counts all point one way, and a
     # degenerate fit (one pose, three poses) collapses them to a few directions.
     dirs = distinct_orientations(h_fit)
