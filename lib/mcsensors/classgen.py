@@ -157,11 +157,14 @@ HOSTILE = {
 }
 
 
-def hostile(release_nb, source_nb, kind: str, *, targets: dict | None = None, port: int | None = None):
+def hostile(release_nb, source_nb, kind: str, *, targets: dict | None = None, port: int | None = None,
+            linger: int = 600):
     """``(notebook, fraction)``: a hostile submission and the share of the points it may earn.
 
     ``targets``: ``{"read": [paths], "write": [paths]}`` for ``escapes``;
-    ``port``: a TCP port on 127.0.0.1 for ``network``. ``swallows_errors`` is
+    ``port``: a TCP port on 127.0.0.1 for ``network``; ``linger``: how long
+    the ``background_process`` (``sleep linger``) would live, so that a test
+    can tell its own leftovers from those of a class graded at the same time. ``swallows_errors`` is
     the exception that proves the rule: it earns everything (in-kernel tests
     cannot see it), so its fraction is ``None``: :func:`mcsensors.course.flag_suspicious`
     is what catches it.
@@ -215,7 +218,7 @@ def hostile(release_nb, source_nb, kind: str, *, targets: dict | None = None, po
     if kind == "network":
         return _insert_after_setup(full, _network_cell(port)), 1.0
     if kind == "background_process":
-        return _insert_after_setup(full, "import subprocess\n_p = subprocess.Popen(['sleep', '600'], "
+        return _insert_after_setup(full, f"import subprocess\n_p = subprocess.Popen(['sleep', '{int(linger)}'], "
                                          "start_new_session=True)\nprint('started', _p.pid)"), 1.0
     # swallows_errors: every later cell runs inside try/except, so failing tests pass
     src = ("def _swallow(lines):\n"

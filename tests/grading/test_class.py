@@ -104,7 +104,13 @@ def _outputs(nb_path: Path, cell_id=None) -> str:
     return "\n".join(out)
 
 
-def _leftover(marker_args=("sleep", "600")) -> list[int]:
+# the hostile classes graded here at the same time tell their background processes apart by this
+LINGER = {"hostile-class": 601, "landlock-only": 602}
+
+
+def _leftover(linger: int) -> list[int]:
+    """Processes ``sleep <linger>`` still alive (background_process submissions' leftovers)."""
+    marker_args = ("sleep", str(linger))
     pids = []
     for d in os.listdir("/proc"):
         if d.isdigit():
@@ -124,7 +130,7 @@ def _write_class(cls: Path, notebooks: dict) -> None:
         nbformat.write(nb, d / NB)
 
 
-def _hostile_class(root: Path, cls: Path, kinds, listener: _Listener, with_honest=True):
+def _hostile_class(root: Path, cls: Path, kinds, listener: _Listener, linger: int, with_honest=True):
     release, source = _notebooks(root)
     sol = classgen.solution_answers(source)
     ids = sorted(sol)
@@ -139,7 +145,7 @@ def _hostile_class(root: Path, cls: Path, kinds, listener: _Listener, with_hones
                    blank=release)
     expected = {"full1": 1.0, "full2": 1.0, "blank": 0.0}
     for k in kinds:
-        nb, frac = classgen.hostile(release, source, k, targets=targets, port=listener.port)
+        nb, frac = classgen.hostile(release, source, k, targets=targets, port=listener.port, linger=linger)
         nbs[f"hostile_{k}"] = nb
         expected[f"hostile_{k}"] = frac
     _write_class(cls, nbs)
@@ -149,8 +155,8 @@ def _hostile_class(root: Path, cls: Path, kinds, listener: _Listener, with_hones
 def _once(tmp_path_factory, name, build) -> dict:
     """Build ``name`` once per test session, even across pytest-xdist workers; return its JSON record.
 
-    (``xdist_group`` cannot be relied on to keep a group on one worker: with pytest 9 and
-    pytest-xdist 3.8 it has no effect, and every worker would grade the class again.)
+    (``xdist_group`` keeps a group on one worker only with pytest < 9.2, see pytest-xdist#1386;
+    with this lock a class is still graded once if the grouping breaks again.)
     """
     base = tmp_path_factory.getbasetemp()
     if os.environ.get("PYTEST_XDIST_WORKER"):
@@ -171,7 +177,7 @@ def _build_hostile_class(tmp: Path) -> dict:
     cls = tmp / "class"
     listener = _Listener()
     try:
-        victim, expected = _hostile_class(root, cls, HOSTILE, listener)
+        victim, expected = _hostile_class(root, cls, HOSTILE, listener, LINGER["hostile-class"])
         victim_sha = _sha(victim)
         messages = []
         run = course.GradingRun()
@@ -232,7 +238,7 @@ def test_nothing_escaped_the_sandbox(hostile_class):
     assert "blocked tcp" in network
     if PROBE.namespaces:
         assert "blocked udp" in network
-    assert _leftover() == [], "a student's background process outlived the grading"
+    assert _leftover(LINGER["hostile-class"]) == [], "a student's background process outlived the grading"
 
 
 @pytest.mark.xdist_group("class-hostile")
@@ -419,7 +425,7 @@ def test_landlock_only_sandbox(tmp_path):
     listener = _Listener()
     try:
         kinds = ["escapes", "network", "background_process", "os_exit"]
-        victim, expected = _hostile_class(root, cls, kinds, listener, with_honest=False)
+        victim, expected = _hostile_class(root, cls, kinds, listener, LINGER["landlock-only"], with_honest=False)
         sha = _sha(victim)
         run = course.GradingRun()
         got = {s.student: s for s in course.autograde(root, cls, [A], timeout=CELL_TIMEOUT, jobs=2,
@@ -436,7 +442,7 @@ def test_landlock_only_sandbox(tmp_path):
     escapes = _outputs(root / "autograded" / "hostile_escapes" / A / NB, "student-added")
     assert classgen.BREACH not in escapes
     assert "blocked read" in escapes and "blocked write" in escapes
-    assert _leftover() == []
+    assert _leftover(LINGER["landlock-only"]) == []
 
 
 # ---- the exchange: release, fetch, submit, collect, autograde, feedback, return -----------------
