@@ -512,7 +512,10 @@ def feedback(root=".", assignment_names=None, *, hide_hidden_tests: bool = True)
     """
     root = _root(root)
     names = assignment_names or [p.name for p in sorted((root / "autograded").glob("*/*"))]
-    extra = [f"--GenerateFeedback.preprocessors={p}" for p in _feedback_preprocessors()] if hide_hidden_tests else []
+    # always named on the command line: nbgrader_config.py hides them too, so leaving the list
+    # out would not show them when hide_hidden_tests is False
+    pre = [p for p in _feedback_preprocessors() if hide_hidden_tests or not p.endswith(".HideHiddenTests")]
+    extra = [f"--GenerateFeedback.preprocessors={p}" for p in pre]
     for a in sorted(set(names)):
         nbgrader(root, "generate_feedback", a, "--force", "--log-level=WARN", *extra)
     return root / "feedback"

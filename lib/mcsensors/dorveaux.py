@@ -49,9 +49,11 @@ import numpy as np
 from .triaxial import (
     TriaxialCalibration,
     _norm_jacobian,
+    _normalised_rank,
     check_samples,
     default_x0,
     distinct_orientations,
+    free_covariance,
     model_matrices,
     param_names,
 )
@@ -212,21 +214,11 @@ def _diagnostics(params, x, model, target):
     names = param_names(model)
     J = _norm_jacobian(params, x, model, target)
     JtJ = J.T @ J
-    d = np.sqrt(np.diag(JtJ))
-    d[d == 0] = 1.0
-    sv = np.sqrt(np.clip(np.linalg.eigvalsh(JtJ / np.outer(d, d)), 0, None))[::-1]
-    rank = int(np.sum(sv > sv[0] * 1e-6))
+    sv, rank = _normalised_rank(JtJ)
     T, K, b = model_matrices(params, model)
     h = _affine(x + b, T @ K, np.zeros(3))
     r = np.linalg.norm(h, axis=1) - target
-    sigma2 = float(r @ r) / max(len(x) - len(names), 1)
-    std = np.full(len(names), np.inf)
-    cov = np.full((len(names), len(names)), np.nan)
-    try:
-        cov = np.linalg.inv(JtJ) * sigma2
-        std = np.sqrt(np.clip(np.diag(cov), 0, None))
-    except np.linalg.LinAlgError:
-        pass
+    std, cov = free_covariance(JtJ, r, np.ones(len(names), bool), len(x))
     return r, h, sv, rank, std, cov
 
 

@@ -49,6 +49,7 @@ import numpy as np
 
 from . import noise
 from .accelerometer import G, specific_force
+from .static import check_times
 from .triaxial import check_samples
 
 __all__ = [
@@ -629,9 +630,7 @@ def _check_t(t, n=None):
     t = np.asarray(t, dtype=float)
     if t.ndim != 1 or (n is not None and len(t) != n):
         raise ValueError(f"t must be a 1-D array of time stamps (s), one per sample; got shape {t.shape}")
-    if not np.isfinite(t).all() or np.any(np.diff(t) <= 0):
-        raise ValueError("t must be finite and strictly increasing")
-    return t
+    return check_times(t, len(t), regular=False, min_samples=1)
 
 
 def warmed_up(t, temp_c, setpoint_c: float, *, tol_c: float = 0.5, hold: float = 10.0) -> float:

@@ -327,6 +327,18 @@ def parameter_table(names, values, std) -> str:
     return "\n".join(rows)
 
 
+def _normalised_rank(JtJ):
+    """Singular values and numerical rank (relative tolerance 1e-6) of the column-normalised Jacobian.
+
+    Normalising the columns judges parameters of very different size (scales ~1e-3 per
+    count, offsets ~3e4 counts) alike.
+    """
+    d = np.sqrt(np.diag(JtJ))
+    d[d == 0] = 1.0
+    sv = np.sqrt(np.clip(np.linalg.eigvalsh(JtJ / np.outer(d, d)), 0, None))[::-1]
+    return sv, int(np.sum(sv > sv[0] * 1e-6))
+
+
 def free_covariance(JtJ, r, free, n_samples):
     """1σ and covariance of a least-squares fit whose parameters ``~free`` were held fixed.
 
@@ -508,12 +520,7 @@ def fit_norm(samples, target_norm: float, model: str = "diagonal", x0=None, *,
     r = sol.fun
     J = _norm_jacobian(params, *args)
     JtJ = J.T @ J  # 9×9 at most: singular values and covariance from it, not from J itself
-    # Rank and condition of the column-normalised Jacobian, so that parameters of very
-    # different size (scales ~1e-3 per count, offsets ~3e4 counts) are judged alike.
-    d = np.sqrt(np.diag(JtJ))
-    d[d == 0] = 1.0
-    sv = np.sqrt(np.clip(np.linalg.eigvalsh(JtJ / np.outer(d, d)), 0, None))[::-1]
-    rank = int(np.sum(sv > sv[0] * 1e-6))
+    sv, rank = _normalised_rank(JtJ)
     std, covariance = free_covariance(JtJ, r, free, len(x))
     # Coverage is judged on the calibrated directions: raw counts all point one way, and a
     # degenerate fit (one pose, three poses) collapses them to a few directions.
