@@ -20,4 +20,5 @@ dependencies:
   - pip:
       - opencv-python-headless>=4.9
       - georinex>=1.16
+      - pygeomag>=1.1
       - -e .

@@ -1,5 +1,6 @@
 """mcsensors.magnetometer: models, closed-form and iterative ellipsoid fits, coverage, quality, heading."""
 
+import datetime
 import warnings
 
 import numpy as np
@@ -389,6 +390,67 @@ def test_fit_current_gain_recovers_the_interference():
 
 
 # ---- heading ----------------------------------------------------------------------------------
+
+# NOAA/NCEI's published WMM-2025 test values (WMM2025_TEST_VALUES.txt): date, height (km),
+# lat, lon (deg), X, Y, Z, F (nT), I, D (deg).
+WMM2025_TEST_VALUES = [
+    (2025.0, 0.0, 80.0, 0.0, 6521.6, 145.9, 54791.5, 55178.5, 83.21, 1.28),
+    (2025.0, 0.0, 0.0, 120.0, 39677.8, -109.6, -10580.2, 41064.3, -14.93, -0.16),
+    (2025.0, 0.0, -80.0, 240.0, 6117.5, 15751.9, -52022.5, 54698.2, -72.00, 68.78),
+    (2025.0, 100.0, 80.0, 0.0, 6216.0, 92.4, 52598.8, 52964.9, 83.26, 0.85),
+    (2027.5, 0.0, 0.0, 120.0, 39701.6, -167.4, -10381.8, 41036.9, -14.65, -0.24),
+    (2027.5, 100.0, -80.0, 240.0, 5984.0, 14760.1, -49317.7, 51825.7, -72.10, 67.93),
+]
+
+
+@pytest.mark.parametrize("year, h_km, lat, lon, X, Y, Z, F, I, D", WMM2025_TEST_VALUES)
+def test_geomagnetic_field_matches_noaa_test_values(year, h_km, lat, lon, X, Y, Z, F, I, D):
+    g = mag.geomagnetic_field(np.deg2rad(lat), np.deg2rad(lon), h_km * 1e3, date=year)
+    np.testing.assert_allclose(g.vector * 1e9, [X, Y, Z], atol=0.06)   # the table rounds to 0.1 nT
+    assert g.intensity * 1e9 == pytest.approx(F, abs=0.06)
+    assert np.rad2deg(g.inclination) == pytest.approx(I, abs=0.006)
+    assert np.rad2deg(g.declination) == pytest.approx(D, abs=0.006)
+    assert g.model == "WMM-2025" and g.year == year
+    # The parts agree with each other and with the lecture's earth_field.
+    np.testing.assert_allclose(mag.earth_field(g.intensity, g.inclination, g.declination), g.vector, rtol=1e-9)
+    assert g.horizontal == pytest.approx(np.hypot(*g.vector[:2]))
+
+
+def test_geomagnetic_field_dates_and_models():
+    lat, lon = np.deg2rad(39.98), np.deg2rad(116.35)
+    a = mag.geomagnetic_field(lat, lon, date="2026-10-01")
+    for same in (datetime.date(2026, 10, 1), np.datetime64("2026-10-01"), 2026 + 273 / 365):
+        assert mag.geomagnetic_field(lat, lon, date=same).declination == pytest.approx(a.declination, abs=1e-12)
+    # Beijing's declination is west and drifts west by a few hundredths of a degree a year.
+    later = mag.geomagnetic_field(lat, lon, date=2029.9)
+    assert -8.5 < np.rad2deg(a.declination) < -6.5
+    assert -0.2 < np.rad2deg(later.declination - a.declination) / 3.15 < 0.0
+    assert 0 < a.declination_uncertainty < np.deg2rad(1.0)
+    assert mag.geomagnetic_field(lat, lon, date=2022.0).model == "WMM-2020"
+    # Longitude east of 180° and its negative twin are the same place.
+    assert mag.geomagnetic_field(lat, lon - 2 * np.pi, date=2026.0).declination == pytest.approx(
+        mag.geomagnetic_field(lat, lon, date=2026.0).declination, abs=1e-12)
+
+
+def test_geomagnetic_field_bad_input_and_pole_warning():
+    with pytest.raises(ValueError, match="radians.*deg2rad"):
+        mag.geomagnetic_field(39.98, 116.35, date=2026.0)          # degrees by mistake
+    with pytest.raises(ValueError, match="outside the World Magnetic Models"):
+        mag.geomagnetic_field(0.7, 2.0, date=2031.0)
+    with pytest.raises(ValueError, match="height"):
+        mag.geomagnetic_field(0.7, 2.0, 2e6, date=2026.0)
+    with pytest.raises(ValueError, match="one number"):
+        mag.geomagnetic_field([0.7, 0.8], 2.0, date=2026.0)
+    with pytest.raises(ValueError, match="finite"):
+        mag.geomagnetic_field(np.nan, 2.0, date=2026.0)
+    with pytest.raises(ValueError, match="ISO date"):
+        mag.geomagnetic_field(0.7, 2.0, date="1 October")
+    with pytest.raises(TypeError, match="decimal year"):
+        mag.geomagnetic_field(0.7, 2.0, date=None)
+    # Near the north magnetic pole (about 86° N, 140° E in 2026) the horizontal field vanishes.
+    with pytest.warns(mag.HorizontalFieldWarning, match="blackout"):
+        mag.geomagnetic_field(np.deg2rad(86.0), np.deg2rad(140.0), date=2026.0)
+
 
 def test_tilt_compensated_heading_with_declination():
     rng = np.random.default_rng(21)
