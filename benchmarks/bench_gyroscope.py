@@ -4,8 +4,9 @@ Run: ``.venv/bin/python benchmarks/bench_gyroscope.py [--quick]``
 
 1. ``calibrate_imu`` on the imu_tk Xsens recording (real, 51 175 samples),
    configured like imu_tk's demo, split into its two stages. Target: under
-   0.5 s in process (imu_tk's C++/Ceres takes about 0.9 s for both stages on
-   this 2-core machine, a figure quoted in issue 4, not measured here).
+   0.5 s in process (imu_tk's C++/Ceres, built here against Debian's Ceres 2.1,
+   takes 0.67–0.89 s for both stages on this 2-core machine:
+   ``gyroscope.IMU_TK_XSENS_OUTPUT["seconds"]``).
    Baselines in the same process, on the same intervals and gravity directions:
 
    * ``scipy-fd``: ``scipy.optimize.least_squares(method="lm")`` on our
@@ -17,8 +18,8 @@ Run: ``.venv/bin/python benchmarks/bench_gyroscope.py [--quick]``
 2. Memory: ``tracemalloc`` peak of ``calibrate_imu`` on simulated
    recordings 1×, 2×, 5× and 10× as long as the Xsens one (same rate, same
    pose rhythm). imu_tk copies the whole gyro series into every residual
-   block, so its memory grows with (length × number of poses); here it should
-   grow linearly.
+   block, so its memory grows with (length × number of poses): 78 MB peak at
+   1× (measured); here it should grow linearly.
 
 3. Allan deviation of 10⁶ samples (one and three axes): ``noise.allan_deviation``
    (with its confidence bounds) against the overlapping estimator as usually
@@ -74,7 +75,8 @@ def xsens(repeat):
     acc_cal = found.calibration.apply(rec.acc)
     g_wall, g_cpu, gcal = best_of(lambda: gy.calibrate(rec.t, rec.gyro, acc_cal, found, scale0=cfg["gyro_scale0"]),
                                   repeat)
-    print(f"   whole pipeline        {wall:7.3f} s wall  {cpu:7.3f} s CPU   (target < 0.5 s; imu_tk ~0.9 s quoted)")
+    print(f"   whole pipeline        {wall:7.3f} s wall  {cpu:7.3f} s CPU   (target < 0.5 s; imu_tk "
+          f"{min(gy.IMU_TK_XSENS_OUTPUT['seconds']):.2f}–{max(gy.IMU_TK_XSENS_OUTPUT['seconds']):.2f} s measured)")
     print(f"   static + accelerometer {s_wall:6.3f} s wall  {s_cpu:7.3f} s CPU   ({len(found)} intervals, k = {found.k})")
     print(f"   gyroscope              {g_wall:6.3f} s wall  {g_cpu:7.3f} s CPU   ({gcal.iterations} evaluations, "
           f"{int((found.bounds[1:, 0] - found.bounds[:-1, 1]).sum())} RK4 steps per evaluation)")

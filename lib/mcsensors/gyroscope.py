@@ -61,7 +61,7 @@ __all__ = [
     "GyroCalibration", "calibrate", "ImuCalibration", "calibrate_imu",
     "StartupBias", "startup_bias", "Measurement", "measure",
     "ImuSession", "simulate_session", "to_imu_tk", "from_imu_tk",
-    "IMU_TK_XSENS",
+    "IMU_TK_XSENS", "IMU_TK_XSENS_OUTPUT",
 ]
 
 _SCALE_BIAS = ("s_x", "s_y", "s_z", "b_x", "b_y", "b_z")
@@ -90,6 +90,26 @@ _DT = {
 IMU_TK_XSENS = {"g": 9.81744, "t_init": 50.0, "window": 1.01, "k": range(2, 11), "min_intervals": 12,
                 "samples_per_interval": 100, "gyro_scale0": 1.0 / 6258.0, "acc_model": "triangular",
                 "gyro_model": "full", "refine_bias": False, "k_rule": "sum"}
+
+#: What imu_tk itself prints for that demo: the upstream library (A. Pretto, final version) built
+#: with g++ 12 against Debian's Ceres 2.1, run on ``data/imu/imu_tk_xsens`` on 2026-12-17. Its
+#: layout: ``mis_*`` as in :func:`to_imu_tk`, scales in rad/s (or m/s²) per count, biases as the
+#: raw reading at zero (``−b'``); ``cost`` is Ceres's final ``½ Σ r²`` per multiplier ``k``.
+IMU_TK_XSENS_OUTPUT = {
+    "acc": {"mis_yz": 0.003359299033234669, "mis_zy": -0.0089063947432312159, "mis_zx": 0.02133411938518472,
+            "scale": (0.0024127846281317392, 0.0024271227955775117, 0.002411680275513924),
+            "bias": (33124.182564561655, 33275.179434180718, 32364.415649443108)},
+    "gyro": {"mis_yz": -0.0059363404568289245, "mis_zy": 0.0011110094938067108, "mis_zx": 0.053556861838479131,
+             "mis_xz": 0.0080881184058236855, "mis_xy": -0.025306721418430801, "mis_yx": -0.0025513028663729669,
+             "scale": (0.00020929452594210579, 0.00020989853973601207, 0.00020948298421848358),
+             "bias": (32777.13994402239, 32459.802878848459, 32511.847461015594)},
+    "k": 6, "intervals": 38,
+    "acc_cost": {2: 0.13472444451001428, 3: 0.13134514403399325, 4: 0.12612577438757286,
+                 5: 0.12055820524393772, 6: 0.12013119337772278, 7: 0.12058580371463005,
+                 8: 0.1213383453935702, 9: 0.12142219672141542, 10: 0.13824031030668113},
+    "gyro_cost": 0.001506956104124115,
+    "seconds": (0.67, 0.89, 0.73), "peak_rss_mb": 77.6,
+}
 
 
 def param_names(model: str) -> tuple[str, ...]:
@@ -657,7 +677,7 @@ def _gravity_directions(acc, bounds, gravity_samples):
 
 
 def calibrate(t, gyro, acc_calibrated, intervals, *, model: str = "full", x0=None, scale0=1.0,
-              bias=None, t_init: float = 50.0, refine_bias: bool = False, gravity_samples: int | None = 100,
+              bias=None, t_init: float = 50.0, refine_bias: bool = False, gravity_samples: int | None = None,
               min_rotation: float = np.deg2rad(5.0), solver: str = "lm") -> GyroCalibration:
     """Calibrate a gyroscope against the gravity directions of consecutive static intervals.
 
@@ -690,14 +710,17 @@ def calibrate(t, gyro, acc_calibrated, intervals, *, model: str = "full", x0=Non
         rad/s, the datasheet sensitivity for counts (imu_tk's demo: 1/6258).
     bias : array_like, shape (3,), optional
         ``b'_g`` (raw units, added to the raw reading). Default: minus the mean
-        raw reading over the first ``t_init`` seconds, as imu_tk.
+        raw reading over the first ``t_init`` seconds, up to and including the
+        sample nearest ``t[0] + t_init``, as imu_tk.
     t_init : float, default 50.0
         Length (s) of the initial still period for the bias.
     refine_bias : bool, default False
         Also fit ``b'_g`` (imu_tk's ``optimize_gyro_bias``, off in its demo).
-    gravity_samples : int or None, default 100
+    gravity_samples : int or None, default None
         Gravity direction of an interval from the mean of its first
-        ``gravity_samples`` samples (imu_tk); ``None``: the whole interval.
+        ``gravity_samples`` samples; ``None``: of the whole interval, as
+        imu_tk's gyroscope stage does (its accelerometer stage uses the first
+        100 samples only).
     min_rotation : float, default 5°
         A pair whose gravity directions differ by less (rad) carries almost no
         information; at least ``ceil(n_free / 2)`` pairs must exceed it.
@@ -758,19 +781,19 @@ def calibrate(t, gyro, acc_calibrated, intervals, *, model: str = "full", x0=Non
     elif x0 is None:
         if not np.isfinite(t_init) or t_init <= 0:
             raise ValueError(f"t_init must be a positive duration in seconds, got {t_init!r}")
-        init = tt < tt[0] + t_init
         if tt[-1] - tt[0] <= t_init:
             raise ValueError(f"t_init = {t_init} s is not shorter than the record ({tt[-1] - tt[0]:.4g} s)")
-        if init.sum() < 10:
-            raise ValueError(f"the initial still period t_init = {t_init} s holds {init.sum()} samples; "
+        n_init = static.initial_count(tt, t_init)
+        if n_init < 10:
+            raise ValueError(f"the initial still period t_init = {t_init} s holds {n_init} samples; "
                              "at least 10 are needed for the bias")
-        if bounds[0, 0] > 0.5 * init.sum():
+        if bounds[0, 0] > 0.5 * n_init:
             raise ValueError(
                 f"the first static interval starts at sample {bounds[0, 0]}, after half of the initial "
-                f"still period ({init.sum()} samples, t_init = {t_init} s): the sensor was not still at "
+                f"still period ({n_init} samples, t_init = {t_init} s): the sensor was not still at "
                 "the start, so the mean there is not the bias; pass a shorter t_init or bias=")
-        p0[na + 3:] = -w[init].mean(axis=0)
-        bias_std = w[init].std(axis=0, ddof=1) / np.sqrt(init.sum())
+        p0[na + 3:] = -w[:n_init].mean(axis=0)
+        bias_std = w[:n_init].std(axis=0, ddof=1) / np.sqrt(n_init)
     free = np.ones(len(names), dtype=bool)
     if not refine_bias:
         free[na + 3:] = False
@@ -876,10 +899,12 @@ def calibrate_imu(t, acc_raw, gyro_raw, g: float = 9.81, t_init: float = 50.0, *
        :func:`~mcsensors.static.static_intervals`) or by the sum of squared
        residuals, imu_tk's final Ceres cost (``k_rule="sum"``).
     3. :func:`calibrate` on the calibrated accelerometer, bias from the mean
-       over ``t_init``, RK4 between consecutive intervals.
+       over ``t_init``, gravity directions from the means of whole intervals,
+       RK4 between consecutive intervals.
 
     ``calibrate_imu(t, acc, gyro, **IMU_TK_XSENS)`` is imu_tk's demo on its
-    Xsens recording.
+    Xsens recording; it reproduces imu_tk's own output
+    (:data:`IMU_TK_XSENS_OUTPUT`) to 10⁻⁷.
 
     Parameters
     ----------
@@ -904,7 +929,8 @@ def calibrate_imu(t, acc_raw, gyro_raw, g: float = 9.81, t_init: float = 50.0, *
     refine_bias : bool, default False
     k_rule : {"mean", "sum"}, default "mean"
     gravity_samples : int, optional
-        Samples per interval for the gravity direction; default ``samples_per_interval``.
+        Samples per interval for the gravity direction of the gyroscope stage;
+        default the whole interval (imu_tk).
 
     Returns
     -------
@@ -940,8 +966,7 @@ def calibrate_imu(t, acc_raw, gyro_raw, g: float = 9.81, t_init: float = 50.0, *
             found.costs, found.counts, found.rejected = costs, counts, rejected   # the record of every k
     acc_cal = found.calibration
     gyro_cal = calibrate(t, gyr, acc_cal.apply(acc), found, model=gyro_model, scale0=gyro_scale0,
-                         bias=gyro_bias, t_init=t_init, refine_bias=refine_bias,
-                         gravity_samples=samples_per_interval if gravity_samples is None else gravity_samples)
+                         bias=gyro_bias, t_init=t_init, refine_bias=refine_bias, gravity_samples=gravity_samples)
     return ImuCalibration(acc=acc_cal, gyro=gyro_cal, intervals=found, k_rule=k_rule, sum_costs=sums)
 
 

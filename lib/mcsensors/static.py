@@ -148,6 +148,27 @@ def check_times(t, n: int, what: str = "samples", *, regular: bool = True, min_s
     return tt
 
 
+def initial_count(t: np.ndarray, t_init: float) -> int:
+    """Samples in the initial still period: up to and including the one nearest ``t[0] + t_init``.
+
+    imu_tk's rule (``DataInterval::initialInterval``), used for the detector's
+    base threshold and for the gyroscope bias, so that both reproduce imu_tk
+    sample for sample. ``t`` must be increasing (see :func:`check_times`).
+
+    Examples
+    --------
+    >>> initial_count(np.arange(10) * 0.1, 0.5)     # samples 0 … 5
+    6
+    """
+    target = t[0] + t_init
+    i1 = int(np.searchsorted(t, target, side="left"))
+    if i1 >= len(t):
+        return len(t)
+    i0 = max(i1 - 1, 0)
+    end = i0 if target - t[i0] < t[i1] - target else i1
+    return end + 1
+
+
 def _runs(mask: np.ndarray) -> np.ndarray:
     """``[start, stop)`` of every run of ``True`` in ``mask``, shape ``(M, 2)``."""
     edges = np.diff(np.concatenate(([0], mask.astype(np.int8), [0])))
@@ -366,8 +387,8 @@ def static_intervals(t, acc, *, t_init: float = 50.0, window: float = 1.01, k=ra
             f"t_init = {t_init} s is not shorter than the record ({duration:.4g} s): "
             "the initial still period must be followed by the poses; pass the still time at the start"
         )
-    init = tt < tt[0] + t_init
-    n_init = int(init.sum())
+    n_init = initial_count(tt, t_init)
+    init = slice(0, n_init)
     if n_init < w:
         raise ValueError(
             f"the initial still period t_init = {t_init} s holds {n_init} sample(s), fewer than the "

@@ -218,10 +218,36 @@ def test_xsens_recording_reproduces_the_imu_tk_configuration(xsens):
     g = res.gyro
     # Scale near 2.09e-4 rad/s per count (imu_tk's start 1/6258 = 1.60e-4 is 24 % low).
     np.testing.assert_allclose(np.diag(g.K), 2.094e-4, rtol=3e-3)
-    np.testing.assert_allclose(-g.b, rec.gyro[rec.t < rec.t[0] + 50].mean(axis=0))
+    # imu_tk's initial interval: samples 0 … the one nearest t0 + 50 s, inclusive (5002 here).
+    assert static.initial_count(rec.t, 50.0) == 5002
+    np.testing.assert_allclose(-g.b, rec.gyro[:5002].mean(axis=0))
     assert 0.6 < g.rms_before < 0.75 and g.rms < 0.01
     assert np.abs(g.params[:6]).max() < 0.06
     assert (g.std[:9] > 0).all() and (g.std[:6] < 3e-3).all()
+
+
+def test_xsens_reproduces_imu_tks_own_output(xsens):
+    # imu_tk itself (C++/Ceres, its demo on this recording): gy.IMU_TK_XSENS_OUTPUT.
+    rec, res = xsens
+    ref = gy.IMU_TK_XSENS_OUTPUT
+    assert (res.intervals.k, len(res.intervals)) == (ref["k"], ref["intervals"])
+    # Our sums of squares are Ceres's ½ Σ r² doubled, for every multiplier tried.
+    assert set(res.sum_costs) == set(ref["acc_cost"])
+    for k, c in ref["acc_cost"].items():
+        assert res.sum_costs[k] == pytest.approx(2 * c, rel=1e-8)
+    T, K, b = res.acc.T, res.acc.K, -res.acc.b
+    np.testing.assert_allclose([-T[0, 1], T[0, 2], -T[1, 2]],
+                               [ref["acc"][m] for m in ("mis_yz", "mis_zy", "mis_zx")], atol=1e-7)
+    np.testing.assert_allclose(np.diag(K), ref["acc"]["scale"], rtol=1e-7)
+    np.testing.assert_allclose(b, ref["acc"]["bias"], atol=1e-4)        # counts
+    ours = gy.to_imu_tk(res.gyro)
+    for m in ("mis_yz", "mis_zy", "mis_zx", "mis_xz", "mis_xy", "mis_yx"):
+        assert ours[m] == pytest.approx(ref["gyro"][m], abs=1e-7), m
+    np.testing.assert_allclose(ours["scale"], ref["gyro"]["scale"], rtol=1e-7)
+    np.testing.assert_allclose(ours["bias"], ref["gyro"]["bias"], rtol=1e-12)
+    # Both stop at the same minimum; ours is not higher (Ceres stops on its function tolerance).
+    assert res.gyro.cost_after / 2 == pytest.approx(ref["gyro_cost"], rel=1e-5)
+    assert res.gyro.cost_after / 2 <= ref["gyro_cost"] * (1 + 1e-9)
 
 
 def test_xsens_gravity_drift_is_much_smaller_after_calibration(xsens):

@@ -133,13 +133,21 @@ def test_finds_exactly_the_still_segments(series):
     assert found.costs[found.k] == min(c for c in found.costs.values() if c is not None)
 
 
+def test_initial_count_is_imu_tks_nearest_sample_inclusive():
+    t = np.arange(100) * 0.1
+    assert static.initial_count(t, 0.26) == 4          # nearest is t = 0.3: samples 0 … 3
+    assert static.initial_count(t, 0.24) == 3          # nearest is t = 0.2
+    assert static.initial_count(t, 0.3) == 4
+    assert static.initial_count(t, 50.0) == 100         # beyond the end: everything
+
+
 def test_result_fields(series):
     t, x, segments = series
     found = static.static_intervals(t, x, t_init=20.0, g=accelerometer.G)
     assert found.bounds.dtype.kind == "i" and found.bounds.shape == (len(segments), 2)
     assert found.threshold == pytest.approx(found.k * found.base_threshold)
-    # ζ_init: norm of the per-axis variances over the initial 20 s
-    init = t < t[0] + 20.0
+    # ζ_init: norm of the per-axis variances over the initial 20 s (up to the sample nearest t0 + 20 s)
+    init = slice(0, static.initial_count(t, 20.0))
     assert found.base_threshold == pytest.approx(np.linalg.norm(np.var(x[init], axis=0, ddof=1)))
     means = np.array([x[s:e].mean(axis=0) for s, e in found.bounds])
     np.testing.assert_allclose(found.means, means)
