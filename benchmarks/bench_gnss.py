@@ -11,13 +11,17 @@ measured in the same process:
   analytic Jacobian) on the same 8-satellite problem.
 * the widget's update computation (the target is under 50 ms).
 
-For scale (not measured here): RTKLIB's ``rnx2rtkp`` does a few thousand epochs per
-second as a whole process.
+For scale, when RTKLIB's ``rnx2rtkp`` is on the PATH (Debian: ``apt-get install rtklib``),
+the same file solved by it as a whole process, reading included, with the option file
+shipped in ``data/gnss/geonet_2005/rtklib/``; and ours with reading included, to compare.
 """
 
 from __future__ import annotations
 
+import shutil
+import subprocess
 import sys
+import tempfile
 import time
 import warnings
 from pathlib import Path
@@ -150,6 +154,20 @@ def main():
     print(f"widget update computation: median {np.median(ms):.1f} ms, max {np.max(ms):.1f} ms (target < 50 ms)")
     print("target: at least 5,000 epochs per second once the files are read:",
           "met" if batch >= 5000 else "NOT met")
+
+    # Whole runs, reading included: ours in process, RTKLIB as a process.
+    whole = best_rate(lambda: gnss.single_point_positions(ds.obs["0759"], ds.nav["0759"]), M, repeat=3)
+    print(f"\nreading included: single_point_positions {whole:,.0f} epochs/s", end="")
+    rnx2rtkp = shutil.which("rnx2rtkp")
+    if rnx2rtkp is None:
+        print("; rnx2rtkp not installed (apt-get install rtklib) for RTKLIB's rate")
+        return
+    folder = ds.source / "rtklib"
+    with tempfile.TemporaryDirectory() as tmp:
+        cmd = [rnx2rtkp, "-k", str(folder / "spp_klobuchar_saastamoinen.conf"), "-o", str(Path(tmp) / "out.pos"),
+               str(ds.obs["0759"]), str(ds.nav["0759"])]
+        rtk = best_rate(lambda: subprocess.run(cmd, capture_output=True, check=True), M, repeat=5)
+    print(f", RTKLIB rnx2rtkp {rtk:,.0f} epochs/s (whole process): {whole / rtk:.1f}×")
 
 
 if __name__ == "__main__":

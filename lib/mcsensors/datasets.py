@@ -135,7 +135,9 @@ class GnssDataset:
 
     ``obs[station]``, ``nav[station]``: observation and navigation files;
     ``reference_positions[station]``: ECEF position (m) from the header
-    (APPROX POSITION XYZ), good to about a metre.
+    (APPROX POSITION XYZ), good to about a metre; ``rtklib[station, options]``:
+    RTKLIB's own single-point solutions of the same files (:class:`RtklibSolution`),
+    ``options`` ``"klobuchar_saastamoinen"`` or ``"no_atmosphere"``.
     """
 
     stations: tuple
@@ -143,6 +145,32 @@ class GnssDataset:
     nav: dict
     reference_positions: dict
     source: Path
+    rtklib: dict
+
+
+@dataclass
+class RtklibSolution:
+    """Epochs solved by RTKLIB's ``rnx2rtkp``: ``times`` (GPS seconds of the week), ``positions`` (M, 3) ECEF (m)."""
+
+    times: np.ndarray
+    positions: np.ndarray
+    n_sats: np.ndarray
+    path: Path
+
+
+def _read_rtklib_pos(p: Path) -> RtklibSolution:
+    """An RTKLIB ``.pos`` file in ``xyz`` format with GPST time stamps (all on one GPS week here)."""
+    rows = []
+    for line in p.read_text().splitlines():
+        if line.startswith("%") or not line.strip():
+            continue
+        date, clock, x, y, z, _q, ns = line.split()[:7]
+        y0, mo, d = (int(v) for v in date.split("/"))
+        h, mi, sec = clock.split(":")
+        weekday = (np.datetime64(f"{y0:04d}-{mo:02d}-{d:02d}") - np.datetime64("1980-01-06")).astype(int) % 7
+        rows.append((weekday * 86400 + int(h) * 3600 + int(mi) * 60 + float(sec), float(x), float(y), float(z), int(ns)))
+    a = np.array(rows)
+    return RtklibSolution(times=a[:, 0], positions=a[:, 1:4], n_sats=a[:, 4].astype(int), path=p)
 
 
 def load_geonet_2005() -> GnssDataset:
@@ -158,6 +186,10 @@ def load_geonet_2005() -> GnssDataset:
     >>> ds = load_geonet_2005()
     >>> ds.stations, ds.obs["0759"].name, ds.reference_positions["3040"].round(1).tolist()
     (('0759', '3040'), '07590920.05o', [-3978242.4, 3382841.2, 3649902.8])
+    >>> rtk = ds.rtklib["0759", "klobuchar_saastamoinen"]        # RTKLIB's own fixes
+    >>> error = np.linalg.norm(rtk.positions - ds.reference_positions["0759"], axis=1)
+    >>> len(rtk.times), round(float(np.median(error)), 3)
+    (115, 0.656)
     """
     folder = path("gnss", "geonet_2005")
     stations = ("0759", "3040")
@@ -174,10 +206,12 @@ def load_geonet_2005() -> GnssDataset:
                 break
             if line[60:].strip() == "END OF HEADER":
                 raise ValueError(f"{p} has no APPROX POSITION XYZ in its header")
-    return GnssDataset(stations=stations, obs=obs, nav=nav, reference_positions=ref, source=folder)
+    rtklib = {(s, o): _read_rtklib_pos(folder / "rtklib" / f"{s}_{o}.pos")
+              for s in stations for o in ("klobuchar_saastamoinen", "no_atmosphere")}
+    return GnssDataset(stations=stations, obs=obs, nav=nav, reference_positions=ref, source=folder, rtklib=rtklib)
 
 
-__all__ += ["GnssDataset", "load_geonet_2005"]
+__all__ += ["GnssDataset", "RtklibSolution", "load_geonet_2005"]
 
 
 # ---- camera (section 8) --------------------------------------------------------------------

@@ -14,8 +14,12 @@ from mcsensors import datasets, gnss
 
 DS = datasets.load_geonet_2005()
 STATIONS = DS.stations
-# RTKLIB 2.4.2 single-point mode, Klobuchar + Saastamoinen, 15° mask, L1 C/A: median 3-D error (m)
-RTKLIB_MEDIAN = {"0759": 0.66, "3040": 0.83}
+
+
+def _rtklib_errors(station, options):
+    """3-D errors of RTKLIB's own fixes (data/gnss/geonet_2005/rtklib/) against the header position."""
+    rtk = DS.rtklib[station, options]
+    return rtk.times, np.linalg.norm(rtk.positions - DS.reference_positions[station], axis=1)
 
 
 @pytest.fixture(scope="module")
@@ -492,13 +496,28 @@ def _stats(sol):
     return np.median(e[good]), np.percentile(e[good], 95), good
 
 
+@pytest.mark.parametrize("station, corrected, uncorrected", [("0759", 0.66, 13.6), ("3040", 0.83, 13.3)])
+def test_shipped_rtklib_solutions_are_the_quoted_reference(station, corrected, uncorrected):
+    # RTKLIB's medians as the GPS issue quotes them for 2.4.2; the shipped files come from 2.4.3.
+    assert np.median(_rtklib_errors(station, "klobuchar_saastamoinen")[1]) == pytest.approx(corrected, abs=0.005)
+    assert np.median(_rtklib_errors(station, "no_atmosphere")[1]) == pytest.approx(uncorrected, abs=0.05)
+    assert (DS.rtklib[station, "no_atmosphere"].n_sats >= 5).all()
+
+
 @pytest.mark.parametrize("station", STATIONS)
 def test_spp_with_corrections_beats_rtklib(station, obs, nav):
     sol = gnss.single_point_positions(obs[station], DS.nav[station])
     med, p95, good = _stats(sol)
     assert good.sum() == 115 and not good[-5:].any()          # the last five epochs exceed GDOP 30
-    assert med <= RTKLIB_MEDIAN[station]
+    # RTKLIB, configured the same way, solves exactly these epochs; we are at least as accurate.
+    t_rtk, e_rtk = _rtklib_errors(station, "klobuchar_saastamoinen")
+    # (RTKLIB stamps a fix with the receiver time corrected by its clock bias, here under 2 ms.)
+    np.testing.assert_allclose(t_rtk, sol.times[good], atol=2e-3)
+    assert med <= np.median(e_rtk) and p95 <= np.percentile(e_rtk, 95)
     assert p95 < 2.0
+    # The two solutions are close epoch by epoch (same models, different weighting).
+    assert np.median(np.linalg.norm(sol.positions[good] - DS.rtklib[station, "klobuchar_saastamoinen"].positions,
+                                    axis=1)) < 0.4
     assert sol.positions.shape == (120, 3) and sol.times.shape == (120,) and sol.clock_bias.shape == (120,)
     assert np.all(sol.n_sats >= 5) and np.all(np.degrees(sol.elevation[sol.used]) >= 15.0)
 
@@ -507,7 +526,8 @@ def test_spp_with_corrections_beats_rtklib(station, obs, nav):
 def test_spp_without_corrections_is_off_by_metres(station, obs, nav):
     sol = gnss.single_point_positions(obs[station], nav, iono=False, tropo=False)
     med, _, _ = _stats(sol)
-    assert 10.0 < med < 16.0          # RTKLIB: 13.6 m / 13.3 m
+    _, e_rtk = _rtklib_errors(station, "no_atmosphere")
+    assert 10.0 < med < 16.0 and abs(med - np.median(e_rtk)) < 1.0
     up = sol.enu_errors()[:, 2]
     assert np.nanmedian(up) > 8.0     # unmodelled delays lengthen every range: the fix goes up
 
