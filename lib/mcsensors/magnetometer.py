@@ -1109,7 +1109,7 @@ def geomagnetic_field(lat: float, lon: float, height: float = 0.0, *, date) -> G
         Height above the WGS-84 ellipsoid (m), −1 km to 850 km.
     date : float, str, datetime.date, datetime.datetime or numpy.datetime64
         When: a decimal year (``2026.75``) or a date (``"2026-10-01"``). Required,
-        because the field drifts (in Beijing ``D`` moves about 0.05° a year) and a
+        because the field drifts (in Beijing ``D`` moves about 0.07°, 4′, a year) and a
         fixed date keeps a notebook's numbers reproducible.
 
     Returns

@@ -29,7 +29,7 @@ import numpy as np
 from . import accelerometer
 from .triaxial import TriaxialCalibration, check_samples, param_names
 
-__all__ = ["StaticIntervals", "sliding_variance_norm", "static_intervals"]
+__all__ = ["StaticIntervals", "sliding_variance_norm", "static_intervals", "initial_count"]
 
 # Largest accepted deviation of one sampling interval from the median one, as a
 # fraction of the median (0.5: every interval lies between 0.5 and 1.5 of it).
