@@ -64,7 +64,7 @@ from .triaxial import (
 )
 
 __all__ = [
-    "MODELS", "PARAM_NAMES", "EARTH_FIELD_GA", "EARTH_FIELD_UT",
+    "MODELS", "PARAM_NAMES", "EARTH_FIELD_GA", "EARTH_FIELD_UT", "PX4_LM_FIT_QMC5883L",
     "MagCalibration", "Quality", "AlgebraicEllipsoid",
     "PoorCoverageWarning", "CalibrationQualityWarning", "UnobservableWarning",
     "h_c", "calibrate", "fit_ellipsoid_algebraic", "ellipsoid_matrix", "ellipsoid_params",
@@ -85,6 +85,26 @@ MODELS = ("diagonal", "lecture", "sphere", "ellipsoid")
 #: The Earth's field strength at the surface, about 22 to 67 µT (0.22 to 0.67 gauss) anywhere on Earth.
 EARTH_FIELD_UT = (22.0, 67.0)
 EARTH_FIELD_GA = (0.22, 0.67)
+
+#: What PX4's own fit (``lm_fit.cpp`` of its commander, PX4-Autopilot @ 25ed6b67, built here with
+#: g++ 12; float32) gives on the QMC5883L recording (raw counts, all 22 745 samples), called as
+#: ``mag_calibration.cpp`` does: sphere from offset 0 and PX4's start radius, then the ellipsoid.
+#: Corrected field ``S (m − offset)`` with ``S = [[d0, o0, o1], [o0, d1, o2], [o1, o2, d2]]``
+#: normalised to ``sphere_radius``. PX4 itself would reject this recording: its sphere stage stops
+#: off the centre (``sphere_offset``) and reports failure, so its commander never runs the ellipsoid
+#: ("unable to fit mag"; its radius window 0.2–0.7 assumes gauss, and in gauss, counts / 3000, the
+#: sphere from offset 0 wanders off to a 25 G sphere). Run on from the sphere anyway, the ellipsoid
+#: stage settles after 4 iterations at the values below.
+PX4_LM_FIT_QMC5883L = {
+    "commit": "25ed6b67fb1174d88b4834076ec812c3fabd139d",
+    "sphere_radius": 1233.7371826171875,
+    "sphere_offset": (6230.41455078125, 479.1904296875, 3507.16259765625),
+    "accepted_by_px4": False,
+    "offset": (6194.85546875, 251.53813171386719, 3476.475830078125),
+    "diag": (1.1396421194076538, 1.7205694913864136, 0.77785766124725342),
+    "offdiag": (-0.035132378339767456, -0.0074113938026130199, -0.050681676715612411),
+    "seconds": 0.22,
+}
 
 
 class PoorCoverageWarning(UnobservableWarning):

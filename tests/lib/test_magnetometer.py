@@ -517,6 +517,22 @@ def test_qmc5883l_recording_calibrates():
     assert _quiet(mag.calibrate, rec.mag, model="diagonal").rms > cal.rms  # so do its rotated axes
 
 
+def test_qmc5883l_ellipsoid_is_px4s():
+    # PX4's own LM ellipsoid (mag.PX4_LM_FIT_QMC5883L) reaches the same minimum: the same offset to its
+    # float32 precision, the same soft-iron matrix up to its normalisation to PX4's sphere radius.
+    rec = datasets.load_qmc5883l_full_sphere()
+    cal = mag.calibrate(rec.mag, model="ellipsoid")
+    px4 = mag.PX4_LM_FIT_QMC5883L
+    (d0, d1, d2), (o0, o1, o2) = px4["diag"], px4["offdiag"]
+    S = np.array([[d0, o0, o1], [o0, d1, o2], [o1, o2, d2]])
+    np.testing.assert_allclose(cal.offset, px4["offset"], atol=1e-3)                     # counts
+    np.testing.assert_allclose(cal.soft_iron * px4["sphere_radius"] / cal.radius, S, atol=1e-6)
+    # PX4's sphere stage, started from offset 0 as its commander does, stops elsewhere and PX4 rejects
+    # the recording; ours starts from the closed-form ellipsoid.
+    assert not px4["accepted_by_px4"] and cal.quality.passed
+    assert np.linalg.norm(np.subtract(px4["sphere_offset"], cal.offset)) > 100
+
+
 def test_px4_bench_log_has_too_little_coverage():
     rec = datasets.load_px4_bench_magnetometer()
     assert rec.unit == "Ga" and rec.acc.shape == rec.mag.shape
