@@ -155,22 +155,29 @@ class RtklibSolution:
     times: np.ndarray
     positions: np.ndarray
     n_sats: np.ndarray
+    reference_position: np.ndarray
     path: Path
 
+    def errors_3d(self) -> np.ndarray:
+        """3-D distance of each fix from the header position (m), as ``PositionSolutions.errors_3d``."""
+        return np.linalg.norm(self.positions - self.reference_position, axis=1)
 
-def _read_rtklib_pos(p: Path) -> RtklibSolution:
-    """An RTKLIB ``.pos`` file in ``xyz`` format with GPST time stamps (all on one GPS week here)."""
-    rows = []
+
+def _read_rtklib_pos(p: Path, reference_position) -> RtklibSolution:
+    """An RTKLIB ``.pos`` file in ``xyz`` format with GPST time stamps."""
+    from ._rinex import _seconds_ns, gps_week_tow
+
+    times, rows = [], []
     for line in p.read_text().splitlines():
         if line.startswith("%") or not line.strip():
             continue
         date, clock, x, y, z, _q, ns = line.split()[:7]
-        y0, mo, d = (int(v) for v in date.split("/"))
-        h, mi, sec = clock.split(":")
-        weekday = (np.datetime64(f"{y0:04d}-{mo:02d}-{d:02d}") - np.datetime64("1980-01-06")).astype(int) % 7
-        rows.append((weekday * 86400 + int(h) * 3600 + int(mi) * 60 + float(sec), float(x), float(y), float(z), int(ns)))
+        hour, minute, sec = clock.split(":")
+        times.append(gps_week_tow(*(int(v) for v in date.split("/")), int(hour), int(minute), _seconds_ns(sec))[1])
+        rows.append((float(x), float(y), float(z), int(ns)))
     a = np.array(rows)
-    return RtklibSolution(times=a[:, 0], positions=a[:, 1:4], n_sats=a[:, 4].astype(int), path=p)
+    return RtklibSolution(times=np.array(times), positions=a[:, :3], n_sats=a[:, 3].astype(int),
+                          reference_position=reference_position, path=p)
 
 
 def load_geonet_2005() -> GnssDataset:
@@ -187,8 +194,7 @@ def load_geonet_2005() -> GnssDataset:
     >>> ds.stations, ds.obs["0759"].name, ds.reference_positions["3040"].round(1).tolist()
     (('0759', '3040'), '07590920.05o', [-3978242.4, 3382841.2, 3649902.8])
     >>> rtk = ds.rtklib["0759", "klobuchar_saastamoinen"]        # RTKLIB's own fixes
-    >>> error = np.linalg.norm(rtk.positions - ds.reference_positions["0759"], axis=1)
-    >>> len(rtk.times), round(float(np.median(error)), 3)
+    >>> len(rtk.times), round(float(np.median(rtk.errors_3d())), 3)
     (115, 0.656)
     """
     folder = path("gnss", "geonet_2005")
@@ -206,7 +212,7 @@ def load_geonet_2005() -> GnssDataset:
                 break
             if line[60:].strip() == "END OF HEADER":
                 raise ValueError(f"{p} has no APPROX POSITION XYZ in its header")
-    rtklib = {(s, o): _read_rtklib_pos(folder / "rtklib" / f"{s}_{o}.pos")
+    rtklib = {(s, o): _read_rtklib_pos(folder / "rtklib" / f"{s}_{o}.pos", ref[s])
               for s in stations for o in ("klobuchar_saastamoinen", "no_atmosphere")}
     return GnssDataset(stations=stations, obs=obs, nav=nav, reference_positions=ref, source=folder, rtklib=rtklib)
 

@@ -19,7 +19,7 @@ STATIONS = DS.stations
 def _rtklib_errors(station, options):
     """3-D errors of RTKLIB's own fixes (data/gnss/geonet_2005/rtklib/) against the header position."""
     rtk = DS.rtklib[station, options]
-    return rtk.times, np.linalg.norm(rtk.positions - DS.reference_positions[station], axis=1)
+    return rtk.times, rtk.errors_3d()
 
 
 @pytest.fixture(scope="module")
