@@ -377,17 +377,25 @@ def _etc_rules() -> list:
     return rules
 
 
-def read_paths(forbidden=()) -> list:
+def read_paths(forbidden=(), library=None) -> list:
     """The trees a sandboxed kernel may read: Python, site-packages, mcsensors, the course data.
 
     A candidate that contains one of ``forbidden`` (the course root, the
-    submissions) is left out.
+    submissions) is left out. ``library`` replaces the installed ``mcsensors``
+    (and the ``sys.path`` entry it was found through) by another copy: the
+    grader's copy without the answers (:func:`mcsensors.verdicts.stub_library`),
+    so that the real one cannot even be read.
     """
-    cands = {sys.prefix, sys.base_prefix, sys.exec_prefix, os.path.dirname(os.path.realpath(sys.executable))}
-    cands.update(p for p in sys.path if p and os.path.isdir(p))
     import mcsensors
 
-    cands.add(str(Path(mcsensors.__file__).resolve().parent))
+    real = Path(mcsensors.__file__).resolve().parent
+    cands = {sys.prefix, sys.base_prefix, sys.exec_prefix, os.path.dirname(os.path.realpath(sys.executable))}
+    cands.update(p for p in sys.path if p and os.path.isdir(p))
+    if library is None:
+        cands.add(str(real))
+    else:
+        cands = {c for c in cands if os.path.realpath(c) not in (str(real), str(real.parent))}
+        cands.add(str(library))
     try:
         from mcsensors import datasets
 
@@ -471,6 +479,11 @@ def _prepare_private(cfg: dict, base: Path, conn: dict, work_src: Path) -> tuple
     os.chmod(cf, 0o600)
     env = {k: os.environ[k] for k in _ENV_KEEP if k in os.environ}
     env.update(cfg.get("env") or {})
+    if cfg.get("grading_inputs") is not None:  # the hidden checks' questions (mcsensors.verdicts), no answers
+        (base / "grading-inputs.json").write_text(json.dumps(cfg["grading_inputs"]))
+        env["MCSENSORS_GRADING_INPUTS"] = str(base / "grading-inputs.json")
+    if cfg.get("library"):
+        env["PYTHONPATH"] = cfg["library"]
     env.update(HOME=str(base / "home"), TMPDIR=str(base / "tmp"), IPYTHONDIR=str(base / "home/.ipython"),
                MPLCONFIGDIR=str(base / "home/.config/matplotlib"), JUPYTER_RUNTIME_DIR=str(base / "runtime"),
                JUPYTER_CONFIG_DIR=str(base / "home/.jupyter"), JUPYTER_DATA_DIR=str(base / "home/.local"),
@@ -666,6 +679,10 @@ def _make_preprocessors():
         progress = Bool(False, help="print a line per notebook on stderr (mcsensors.course)").tag(config=True)
         forbidden_paths = List(Unicode(), help="folders a kernel must never read (besides the course root, "
                                "which is the working directory)").tag(config=True)
+        secret_file = Unicode("", help="the course secret hidden checks draw their inputs from (default: "
+                              "MCSENSORS_SECRET, else ~/.config/mcsensors/course-secret)").tag(config=True)
+        source_directory = Unicode("solutions", help="where solutions/<assignment>/checks.py live, "
+                                   "relative to the course root").tag(config=True)
 
         # -- kernel start ------------------------------------------------------------------
         def _setup_sandbox(self):
@@ -696,17 +713,21 @@ def _make_preprocessors():
                 # _reap_strays; with namespaces they die with the kernel's PID namespace instead
                 _libc.prctl(_PR_SET_CHILD_SUBREAPER, 1, 0, 0, 0)
             self._sb = dict(run=run, probe=p, count=0, forbidden=forbidden, mpl=mpl,
-                            read=read_paths(forbidden), etc=_etc_rules() if p.root else [("/etc", "ro")])
+                            read=read_paths(forbidden, library=self._library),
+                            etc=_etc_rules() if p.root else [("/etc", "ro")])
 
         def _kernel_config(self):
             sb = self._sb
             sb["count"] += 1
             n = sb["count"]
             p = sb["probe"]
+            # the hidden checks' inputs travel inside this file: with namespaces the kernel's /tmp is new
             cfg = dict(limits=dict(cpu_seconds=self.cpu_seconds, memory_mb=self.memory_mb, file_mb=self.file_mb,
                                    tmp_mb=self.tmp_mb, open_files=Limits.open_files),
                        namespaces=p.namespaces, drop_capabilities=p.capabilities, landlock=p.files,
-                       read_paths=sb["read"], etc_rules=sb["etc"], mpl_cache=sb["mpl"], env={})
+                       read_paths=sb["read"], etc_rules=sb["etc"], mpl_cache=sb["mpl"], env=self._grading_env(),
+                       grading_inputs=self._plan.inputs() if self._plan is not None else None,
+                       library=str(self._library) if self._library else None)
             ipc = None
             if p.namespaces:
                 ipc = sb["run"] / f"ipc{n}"
@@ -733,10 +754,43 @@ def _make_preprocessors():
             self.km = self.kernel_manager_class(**kw)
             return self.km
 
+        # -- hidden checks (mcsensors.verdicts) -------------------------------------------------
+        def _make_plan(self):
+            """The hidden inputs of this notebook, drawn from the course secret (None: no checks)."""
+            from . import verdicts
+
+            nbg = self.resources.get("nbgrader", {})
+            a = nbg.get("assignment")
+            if not a:
+                return None
+            src = Path(os.getcwd()) / self.source_directory / a
+            if not (src / verdicts.CHECKS_FILE).is_file():
+                return None
+            secret = verdicts.load_secret(self.secret_file or None)  # MissingSecret stops grading
+            return verdicts.plan(src, a, str(nbg.get("student", "")), secret)
+
+        def _grading_env(self):
+            env = {}
+            if self._library is not None:
+                from . import datasets
+
+                env["MCSENSORS_DATA"] = str(datasets.data_dir())  # the stubbed copy lives elsewhere
+            return env
+
         # -- output cap ----------------------------------------------------------------------
         def output(self, outs, msg, display_id, cell_index):
             kind = msg["msg_type"]
             content = msg.get("content", {})
+            from .grading import ANSWERS_MIME
+
+            if kind == "display_data" and ANSWERS_MIME in content.get("data", {}):
+                # answer reports are what the verdicts are made of: their own, larger budget
+                size = len(json.dumps(content.get("data", {}).get(ANSWERS_MIME), default=str))
+                used = getattr(self, "_answer_bytes", 0)
+                self._answer_bytes = used + size
+                if self._answer_bytes <= 6_000_000:
+                    return super().output(outs, msg, display_id, cell_index)
+                return self._truncation_note(outs)
             size = len(json.dumps(content, default=str)) if kind != "stream" else len(content.get("text", ""))
             used = getattr(self, "_out_bytes", 0)
             self._out_bytes = used + size
@@ -788,7 +842,19 @@ def _make_preprocessors():
             NotebookClient.__init__(self, nb, km)
             self.reset_execution_trackers()
             self._check_assign_resources(resources)
-            self._setup_sandbox()
+            from . import verdicts
+
+            self._gdir = Path(tempfile.mkdtemp(prefix="mcs-grade-"))
+            os.chmod(self._gdir, 0o755)
+            self._library = None
+            try:
+                self._plan = self._make_plan()
+                if self._plan is not None and self._plan.forbidden:
+                    self._library, _ = verdicts.stub_library(self._gdir / "lib", self._plan.forbidden)
+                self._setup_sandbox()
+            except BaseException:
+                shutil.rmtree(self._gdir, ignore_errors=True)
+                raise
             if self._sb is not None:
                 self.shutdown_kernel = "immediate"  # nothing in a sandboxed kernel is worth a clean exit
             # nbclient skips cells tagged "skip-execution", and a skipped test cell has no error: full
@@ -804,6 +870,14 @@ def _make_preprocessors():
                     self.kc = None
                     kernel_kwargs = {"env": {**os.environ,
                                              "JPY_SESSION_NAME": self.resources.get("metadata", {}).get("filename", "")}}
+                    if self._sb is None:  # plain kernel: the same inputs and library, by environment
+                        kernel_kwargs["env"].update(self._grading_env())
+                        if self._plan is not None:
+                            f = self._gdir / "grading-inputs.json"
+                            f.write_text(json.dumps(self._plan.inputs()))
+                            kernel_kwargs["env"]["MCSENSORS_GRADING_INPUTS"] = str(f)
+                        if self._library is not None:
+                            kernel_kwargs["env"]["PYTHONPATH"] = str(self._library)
                     self._current = None
                     try:
                         with self.setup_kernel(**kernel_kwargs):
@@ -850,6 +924,9 @@ def _make_preprocessors():
             finally:
                 if getattr(self, "_sb", None):
                     shutil.rmtree(self._sb["run"], ignore_errors=True)
+                shutil.rmtree(self._gdir, ignore_errors=True)
+            # the verdicts, decided here in the grader's process, and the grade rule for every test cell
+            verdicts.apply(self.nb, self._plan)
             self.set_widgets_metadata()
             if self.progress:
                 nbg = self.resources.get("nbgrader", {})

@@ -1,0 +1,460 @@
+"""Hidden checks decided outside the student's process, on inputs drawn from a course secret.
+
+Instructors' tooling (not in the students' edition). nbgrader's hidden tests run inside the
+student's kernel, where the student's code can patch the tests' helpers, read their expected
+values or make a failing cell look like a passing one. Here a hidden check has two halves:
+
+* **in the kernel**, the test cell's hidden part is one call, ``grading.answer_checks(cell,
+  globals())``: it evaluates the student's functions on inputs the grader chose, reads the values
+  the grader asks for, and prints the results as plain data (:func:`mcsensors.grading.encode`);
+* **in the grader** (this module, in nbgrader's own process, where no student code runs), the
+  assignment's checks module, ``solutions/<assignment>/checks.py``, draws those inputs from the
+  course secret before the notebook runs, and afterwards computes the expected values with the
+  reference library and decides each test cell: pass, or fail with one readable line.
+
+A check is a function of a :class:`Checker`, written like an ordinary test::
+
+    @check("01-t1-tests")
+    def t1(c):
+        r = c.rng("h_a")
+        for _ in range(5):
+            theta, x = ..., r.normal(0, 9.8, (20, 3))
+            got = c.call("h_a", theta, x)
+            c.close("h_a(theta, raw)", got, accelerometer.h_a(theta, x, model="lecture"), atol=1e-9)
+
+It runs twice: once before the notebook (``c.call`` and ``c.value`` record what to ask, the
+comparisons do nothing) and once after it (they return the student's results, the comparisons
+decide). So a check must ask the same questions in the same order whatever the answers are.
+
+The secret is a file outside every repository (default ``~/.config/mcsensors/course-secret``,
+``MCSENSORS_SECRET_FILE`` or ``SandboxedExecute.secret_file`` elsewhere) or the environment
+variable ``MCSENSORS_SECRET``; ``python -m mcsensors.verdicts new`` creates one. Inputs and data
+sets are derived from it per assignment, student and name (HMAC-SHA256): the same secret gives
+the same inputs on re-grading, another term's secret other inputs.
+
+The grade rule applied afterwards (:func:`apply`): a graded test cell scores only if it ran
+without an error and without error output *and* its hidden checks passed; an ``execute_result``
+(nbgrader's partial-credit route) never turns a failure into a pass.
+"""
+
+from __future__ import annotations
+
+import ast
+import hashlib
+import hmac
+import importlib.util
+import os
+import secrets as _secrets
+import shutil
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from . import grading
+
+__all__ = ["MissingSecret", "Checker", "check", "load_secret", "new_secret", "secret_path", "derive",
+           "Plan", "plan", "judge", "apply", "stub_library", "CHECKS_FILE"]
+
+SECRET_ENV = "MCSENSORS_SECRET"
+SECRET_FILE_ENV = "MCSENSORS_SECRET_FILE"
+CHECKS_FILE = "checks.py"
+
+
+class MissingSecret(RuntimeError):
+    """No course secret: hidden checks cannot choose their inputs."""
+
+
+def secret_path(path=None) -> Path:
+    """Where the course secret is read from (``path``, ``MCSENSORS_SECRET_FILE`` or the default)."""
+    return Path(path or os.environ.get(SECRET_FILE_ENV) or "~/.config/mcsensors/course-secret").expanduser()
+
+
+def load_secret(path=None) -> bytes:
+    """The course secret: ``MCSENSORS_SECRET`` if set, else the file :func:`secret_path`.
+
+    Raises :class:`MissingSecret`, saying how to create one, when there is none.
+    """
+    env = os.environ.get(SECRET_ENV, "").strip()
+    if env:
+        return env.encode()
+    p = secret_path(path)
+    try:
+        text = p.read_text().strip()
+    except FileNotFoundError:
+        raise MissingSecret(
+            f"no course secret: the hidden checks draw their inputs from a secret that is in no repository. "
+            f"Create one for this term with `make secret` (or `python -m mcsensors.verdicts new`), which "
+            f"writes {p}; or set {SECRET_ENV}. Keep it: the same secret gives the same grades on re-grading."
+        ) from None
+    if len(text) < 16:
+        raise MissingSecret(f"the course secret in {p} is too short ({len(text)} characters; want >= 16): "
+                            f"make a new one with `python -m mcsensors.verdicts new --force`")
+    return text.encode()
+
+
+def new_secret(path=None, *, force: bool = False) -> Path:
+    """Write a fresh random secret (32 bytes, hex) to :func:`secret_path`, readable by its owner only."""
+    p = secret_path(path)
+    if p.exists() and not force:
+        raise FileExistsError(f"{p} exists; a new secret changes every hidden input (and re-graded scores): "
+                              f"pass --force to replace it")
+    p.parent.mkdir(parents=True, exist_ok=True)
+    fd = os.open(p, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
+    with os.fdopen(fd, "w") as f:
+        f.write(_secrets.token_hex(32) + "\n")
+    return p
+
+
+def derive(secret: bytes, *parts) -> int:
+    """A 63-bit seed from the secret and ``parts`` (HMAC-SHA256; one seed reveals nothing of the secret)."""
+    msg = "\x1f".join(str(p) for p in parts).encode()
+    return int.from_bytes(hmac.new(secret, msg, hashlib.sha256).digest()[:8], "big") >> 1
+
+
+# ---- writing checks -----------------------------------------------------------------------------
+
+_REGISTRY: dict[str, dict] = {}
+
+
+def check(cell: str):
+    """Register the decorated function as the hidden check of test cell ``cell``."""
+    def deco(fn):
+        _REGISTRY.setdefault(fn.__module__, {})[cell] = fn
+        return fn
+    return deco
+
+
+class _Pending:
+    """What ``c.call`` returns before the notebook ran (comparisons ignore it)."""
+
+    def __repr__(self):
+        return "<answer not known yet>"
+
+
+class Checker:
+    """The hidden check's handle: inputs from the secret, questions to the kernel, comparisons."""
+
+    def __init__(self, secret: bytes, assignment: str, student: str, cell: str, memo: dict,
+                 answers: list | None = None):
+        self._secret, self.assignment, self.student, self.cell = secret, assignment, student, cell
+        self._answers = answers
+        self.asks: list[dict] = []
+        self.memo = memo
+
+    @property
+    def judging(self) -> bool:
+        """True in the second run, when the answers are known."""
+        return self._answers is not None
+
+    def seed(self, name: str) -> int:
+        """The seed ``grading.seed(name, ...)`` returns in this student's grading kernel."""
+        return derive(self._secret, self.assignment, self.student, "seed", name)
+
+    def rng(self, tag: str = "") -> np.random.Generator:
+        """A generator for this cell's hidden inputs."""
+        return np.random.default_rng(derive(self._secret, self.assignment, self.student, self.cell, tag))
+
+    def cached(self, key: str, make):
+        """``make()`` once per notebook (data sets several checks share)."""
+        if key not in self.memo:
+            self.memo[key] = make()
+        return self.memo[key]
+
+    def _next(self, ask: dict, ref):
+        k = len(self.asks)
+        self.asks.append(ask)
+        if self._answers is None:
+            return ref() if ref is not None else _Pending()
+        if k >= len(self._answers):
+            raise AssertionError("the test cell did not report all its answers")
+        res = self._answers[k]
+        if "error" in res:
+            what = ask["name"] if ask["kind"] == "value" else f"{ask['name']}(...)"
+            raise AssertionError(f"{what} raised {res['error']}")
+        return grading.decode(res["ok"])
+
+    def call(self, name: str, *args, ref=None, **kwargs):
+        """The student's ``name(*args, **kwargs)``; before the notebook ran, ``ref(*args, **kwargs)`` or a
+        placeholder (pass ``ref`` when later inputs depend on this answer)."""
+        ask = {"kind": "call", "name": name, "args": grading.encode(list(args)), "kwargs": grading.encode(kwargs)}
+        return self._next(ask, None if ref is None else (lambda: ref(*args, **kwargs)))
+
+    def value(self, name: str, ref=None):
+        """The student's variable ``name`` at the end of the test cell."""
+        return self._next({"kind": "value", "name": name}, ref)
+
+    # comparisons: nothing before the notebook ran
+    def close(self, name, got, want, *, atol: float = 0.0, rtol: float = 1e-6) -> None:
+        if self.judging:
+            _no_object(name, got)
+            grading.assert_close(name, got, want, atol=atol, rtol=rtol)
+
+    def shape(self, name, got, shape) -> np.ndarray | None:
+        if self.judging:
+            _no_object(name, got)
+            return grading.assert_shape(name, got, shape)
+        return None
+
+    def require(self, ok, message: str) -> None:
+        if self.judging and not ok:
+            raise AssertionError(message)
+
+
+def _no_object(name, got):
+    if isinstance(got, grading._Unreportable):
+        raise AssertionError(f"{name} should be numbers or an array, got {got!r}")
+
+
+def load_checks(path: Path):
+    """Import a checks module from its file; returns ``(module, {cell: check})``."""
+    path = Path(path)
+    modname = f"_mcsensors_checks_{path.parent.name}_{hashlib.sha1(str(path).encode()).hexdigest()[:8]}"
+    spec = importlib.util.spec_from_file_location(modname, path)
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[modname] = mod
+    spec.loader.exec_module(mod)
+    return mod, dict(_REGISTRY.get(modname, {}))
+
+
+# ---- before and after the notebook ---------------------------------------------------------------
+
+@dataclass
+class Plan:
+    """The hidden inputs of one student's notebook, and what the verdicts need afterwards."""
+
+    assignment: str
+    student: str
+    checks: dict
+    secret: bytes = field(repr=False)
+    seeds: dict
+    asks: dict
+    forbidden: dict
+
+    def inputs(self) -> dict:
+        """What the kernel gets (``MCSENSORS_GRADING_INPUTS``): seeds and questions, no expected value."""
+        return {"seeds": self.seeds, "asks": self.asks}
+
+
+def plan(assignment_dir, assignment: str, student: str, secret: bytes) -> Plan | None:
+    """Draw the hidden inputs of ``assignment`` for ``student``; None if it has no checks module."""
+    path = Path(assignment_dir) / CHECKS_FILE
+    if not path.is_file():
+        return None
+    mod, checks = load_checks(path)
+    seeds = {name: derive(secret, assignment, student, "seed", name) for name in getattr(mod, "SEEDS", ())}
+    memo: dict = {}
+    asks = {}
+    for cell, fn in checks.items():
+        c = Checker(secret, assignment, student, cell, memo)
+        fn(c)
+        asks[cell] = c.asks
+    return Plan(assignment, student, checks, secret, seeds, asks, dict(getattr(mod, "FORBIDDEN", {})))
+
+
+def judge(p: Plan, reports: dict) -> dict:
+    """``{cell: None (passed) or the reason it failed}`` from the kernel's ``{cell: [reports]}``."""
+    memo: dict = {}
+    out = {}
+    for cell, fn in p.checks.items():
+        got = reports.get(cell, [])
+        if not got:
+            out[cell] = ("the hidden checks of this cell did not run (the cell stopped early, or "
+                         "grading.answer_checks was not reached)")
+            continue
+        if len(got) > 1:
+            out[cell] = "this cell reported its answers more than once"
+            continue
+        results = got[0]
+        if not isinstance(results, list) or len(results) != len(p.asks[cell]) or not all(
+                isinstance(r, dict) and ("ok" in r or "error" in r) for r in results):
+            out[cell] = "the answers this cell reported do not match the questions asked"
+            continue
+        c = Checker(p.secret, p.assignment, p.student, cell, memo, answers=results)
+        try:
+            fn(c)
+            out[cell] = None
+        except AssertionError as e:
+            out[cell] = f"AssertionError: {str(e)[:500]}"
+        except Exception as e:  # noqa: BLE001 (an answer of the wrong kind breaks the comparison)
+            out[cell] = f"{type(e).__name__} while checking the answers: {str(e)[:300]}"
+    return out
+
+
+def _reports(cell_node) -> list:
+    """The answers a cell printed, and its outputs without them."""
+    reports, kept = [], []
+    for o in cell_node.get("outputs", []):
+        data = o.get("data", {}) if o.get("output_type") in ("display_data", "execute_result") else {}
+        if grading.ANSWERS_MIME in data:
+            reports.append(data[grading.ANSWERS_MIME])
+        else:
+            kept.append(o)
+    return reports, kept
+
+
+def apply(nb, p: Plan | None):
+    """Decide every graded test cell of an executed notebook, in place; returns the verdicts.
+
+    Answer reports are taken out of the outputs (only a cell's own reports count, and only once);
+    ``execute_result`` outputs of graded cells become ``display_data`` (they never grade); a cell
+    whose hidden checks fail gets an error output with the reason, first, so nbgrader scores it zero.
+    """
+    from nbformat import NotebookNode
+
+    reports: dict = {}
+    for cell in nb.cells:
+        if cell.cell_type != "code":
+            continue
+        found, kept = _reports(cell)
+        md = cell.get("metadata", {}).get("nbgrader", {})
+        gid = md.get("grade_id")
+        for r in found:
+            if isinstance(r, dict) and r.get("cell") == gid and gid is not None:
+                reports.setdefault(gid, []).append(r.get("results"))
+        cell.outputs = kept
+    verdicts = judge(p, reports) if p is not None else {}
+    for cell in nb.cells:
+        md = cell.get("metadata", {}).get("nbgrader", {})
+        if cell.cell_type != "code" or not md.get("grade"):
+            continue
+        outs = []
+        for o in cell.outputs:
+            if o.get("output_type") == "execute_result":
+                o = NotebookNode(output_type="display_data", data=o.get("data", {}), metadata=o.get("metadata", {}))
+            outs.append(o)
+        failed_here = any(o.get("output_type") == "error" or (o.get("output_type") == "stream"
+                          and o.get("name") == "stderr") for o in outs)
+        why = verdicts.get(md.get("grade_id"))
+        if why and not failed_here:
+            ename, _, evalue = why.partition(": ")
+            outs.insert(0, NotebookNode(output_type="error", ename=ename or "AssertionError", evalue=evalue,
+                                        traceback=[why]))
+        cell.outputs = outs
+    return verdicts
+
+
+# ---- a library without the answers -------------------------------------------------------------
+
+class _Refs(ast.NodeVisitor):
+    def __init__(self):
+        self.names = set()
+
+    def visit_Name(self, node):
+        self.names.add(node.id)
+
+    def visit_Attribute(self, node):
+        self.generic_visit(node)
+
+
+def _stub_module(source: str, forbidden: set, modname: str) -> tuple[str, set]:
+    """``source`` with the bodies of ``forbidden`` top-level functions (and the private helpers only
+    they use) replaced by a ``raise``; returns the new source and the names stubbed."""
+    tree = ast.parse(source)
+    defs = {n.name: n for n in tree.body if isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef))}
+
+    def refs(node):
+        v = _Refs()
+        v.visit(node)
+        return v.names & set(defs)
+
+    def closure(start):
+        seen, todo = set(), list(start)
+        while todo:
+            n = todo.pop()
+            if n in seen:
+                continue
+            seen.add(n)
+            todo.extend(refs(defs[n]) - seen)
+        return seen
+
+    bad = {n for n in forbidden if n in defs}
+    # what the rest of the module needs stays: module-level code and every public name not forbidden
+    top_refs = set()
+    for n in tree.body:
+        if not isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+            top_refs |= refs(n)
+    needed = closure({n for n in defs if not n.startswith("_") and n not in bad} | top_refs - bad)
+    stub = bad | {n for n in closure(bad) if n.startswith("_") and n not in needed}
+    for n in stub:
+        node = defs[n]
+        if isinstance(node, ast.ClassDef):
+            continue
+        msg = (f"{modname}.{n} is not available while grading: the assignment asks you to write this "
+               f"computation yourself")
+        node.body = [ast.Raise(exc=ast.Call(func=ast.Name("NotImplementedError", ast.Load()),
+                                            args=[ast.Constant(msg)], keywords=[]), cause=None)]
+        node.decorator_list = []
+    ast.fix_missing_locations(tree)
+    return ast.unparse(tree), stub
+
+
+_INSTRUCTOR_MODULES = ("course.py", "sandbox.py", "classgen.py", "verdicts.py")
+
+
+def stub_library(dest, forbidden: dict, package_dir=None) -> tuple[Path, dict]:
+    """Copy the ``mcsensors`` package to ``dest/mcsensors`` with ``forbidden`` functions stubbed.
+
+    ``forbidden`` maps module names (``"accelerometer"``) to function names. Instructor modules are
+    left out. Returns the folder to put first on the kernel's ``sys.path`` and ``{module: stubbed}``.
+    """
+    src = Path(package_dir or Path(__file__).resolve().parent)
+    out = Path(dest) / "mcsensors"
+    if out.exists():
+        shutil.rmtree(out)
+    stubbed = {}
+    for p in sorted(src.rglob("*")):
+        rel = p.relative_to(src)
+        if "__pycache__" in rel.parts or p.suffix in (".pyc",) or (len(rel.parts) == 1 and rel.name in _INSTRUCTOR_MODULES):
+            continue
+        target = out / rel
+        if p.is_dir():
+            target.mkdir(parents=True, exist_ok=True)
+            continue
+        target.parent.mkdir(parents=True, exist_ok=True)
+        mod = ".".join(rel.with_suffix("").parts)
+        names = set(forbidden.get(mod, ()))
+        if p.suffix == ".py" and names:
+            text, done = _stub_module(p.read_text(encoding="utf-8"), names, f"mcsensors.{mod}")
+            missing = names - done
+            if missing:
+                raise ValueError(f"FORBIDDEN names {sorted(missing)} are not functions of mcsensors.{mod}")
+            target.write_text(text, encoding="utf-8")
+            stubbed[mod] = sorted(done)
+        else:
+            shutil.copyfile(p, target)
+    unknown = set(forbidden) - {".".join(p.relative_to(src).with_suffix("").parts) for p in src.rglob("*.py")}
+    if unknown:
+        raise ValueError(f"FORBIDDEN names modules that mcsensors does not have: {sorted(unknown)}")
+    return Path(dest), stubbed
+
+
+def main(argv=None) -> int:
+    import argparse
+
+    ap = argparse.ArgumentParser(prog="python -m mcsensors.verdicts",
+                                 description="the course secret from which hidden checks draw their inputs")
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    n = sub.add_parser("new", help="create this term's secret")
+    n.add_argument("--path", default=None)
+    n.add_argument("--force", action="store_true", help="replace an existing secret")
+    w = sub.add_parser("where", help="say where the secret is read from, and whether it exists")
+    w.add_argument("--path", default=None)
+    args = ap.parse_args(argv)
+    if args.cmd == "new":
+        try:
+            p = new_secret(args.path, force=args.force)
+        except FileExistsError as e:
+            print(f"error: {e}", file=sys.stderr)
+            return 2
+        print(f"wrote a new course secret to {p} (mode 600). Keep it outside the repository, and back it up: "
+              f"re-grading needs the same secret.")
+        return 0
+    p = secret_path(args.path)
+    print(f"{p}: {'exists' if p.exists() else 'missing'}" + (f"; {SECRET_ENV} is set" if os.environ.get(SECRET_ENV) else ""))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
