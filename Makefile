@@ -14,18 +14,20 @@ PYTEST_ARGS ?=
 export PATH := $(CURDIR)/$(BIN):$(PATH)
 
 .DEFAULT_GOAL := help
-.PHONY: help lab test setup lock exercises autograde feedback dryrun clean
+.PHONY: help lab test setup lock exercises secret autograde feedback dryrun clean student-edition
 
 help:
 	@echo "make lab        set up .venv (first time only) and open JupyterLab on lectures/"
 	@echo "                (INSTRUCTOR=1 also shows nbgrader's Formgrader and Create Assignment)"
 	@echo "make test       set up .venv (first time only) and run the whole test suite"
 	@echo "make exercises  instructors: regenerate exercises/ from solutions/ with nbgrader"
+	@echo "make secret     instructors: create this term's grading secret (outside the repository)"
 	@echo "make autograde SUBMISSIONS=<dir>   grade <dir>/<student>/<assignment>/*.ipynb, write grades.csv"
 	@echo "                (JOBS=N parallel batches, default one per core; SANDBOX=auto|require|landlock|off)"
 	@echo "make feedback   instructors: HTML feedback (hidden tests removed), grades CSV, per-task summary"
 	@echo "make dryrun     instructors: grade a generated class of STUDENTS (40) per assignment"
 	@echo "                (SERIAL=1 grades it a second time with one worker and compares)"
+	@echo "make student-edition DEST=<dir>   instructors: build or update the students' edition (a git repo)"
 	@echo "make lock       refresh requirements.lock after editing pyproject.toml"
 	@echo "make clean      remove .venv, caches and grading output"
 
@@ -77,6 +79,10 @@ JOBS ?=
 SANDBOX ?= auto
 STUDENTS ?= 40
 
+# This term's secret, outside the repository: hidden checks draw their inputs from it.
+secret: $(STAMP)
+	$(BIN)/python -m mcsensors.verdicts new
+
 autograde: $(STAMP)
 	@test -n "$(SUBMISSIONS)" || { echo "usage: make autograde SUBMISSIONS=<dir with <student>/<assignment>/*.ipynb>"; exit 2; }
 	$(BIN)/python -m mcsensors.course autograde "$(SUBMISSIONS)" --sandbox=$(SANDBOX) $(if $(JOBS),--jobs=$(JOBS))
@@ -86,6 +92,12 @@ feedback: $(STAMP)
 
 dryrun: $(STAMP)
 	$(BIN)/python -m mcsensors.course dryrun --students $(STUDENTS) $(if $(JOBS),--jobs=$(JOBS)) $(if $(SERIAL),--serial)
+
+# The students' edition: a git repository of its own without solutions, hidden checks or grading
+# tools (tools/student_edition.py). Re-running it on the same DEST adds one commit students `git pull`.
+student-edition:
+	@test -n "$(DEST)" || { echo "usage: make student-edition DEST=<folder of the students' repository>"; exit 2; }
+	$(PYTHON) tools/student_edition.py "$(DEST)"
 
 clean:
 	rm -rf $(VENV) .pytest_cache autograded feedback submitted gradebook.db grades.csv \

@@ -49,6 +49,9 @@ c.Autograde.autograde_preprocessors = [
     "nbgrader.preprocessors.AssignLatePenalties",
     "nbgrader.preprocessors.CheckCellMetadata",
 ]
+# Hidden checks draw their inputs from this term's secret, which lives outside every repository
+# (`make secret` creates it; MCSENSORS_SECRET overrides the file). Grading refuses to start without it.
+c.SandboxedExecute.secret_file = os.environ.get("MCSENSORS_SECRET_FILE", "~/.config/mcsensors/course-secret")
 # Feedback shows which tests failed and why, but never the code of hidden tests.
 c.GenerateFeedback.preprocessors = [
     "nbgrader.preprocessors.GetGrades",

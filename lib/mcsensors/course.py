@@ -308,6 +308,14 @@ def autograde(root=".", submissions=None, assignment_names=None, *, timeout: int
         desc = sb.describe(p, lim)
     else:
         desc = "sandbox: off (kernels run with the grader's permissions)"
+    with_checks = [a for a in found if (root / "solutions" / a / "checks.py").is_file()]
+    if with_checks:
+        from .verdicts import MissingSecret, load_secret
+
+        try:
+            load_secret()  # before anything runs: without it no hidden check can choose its inputs
+        except MissingSecret as e:
+            raise CourseError(str(e)) from None
     jobs = max(1, int(jobs or _default_jobs()))
     run = run if run is not None else GradingRun()
     run.jobs, run.sandbox = jobs, desc
@@ -344,6 +352,7 @@ def _execute(root, sub, found, work, jobs, timeout, sandbox, lim, progress, run)
               f"--SandboxedExecute.sandbox={mode}", f"--SandboxedExecute.forbidden_paths={sub}",
               f"--SandboxedExecute.namespaces={sandbox != 'landlock'}",
               f"--SandboxedExecute.cpu_seconds={lim.cpu_seconds}", f"--SandboxedExecute.memory_mb={lim.memory_mb}",
+              f"--SandboxedExecute.processes={lim.processes}",
               f"--SandboxedExecute.file_mb={lim.file_mb}", f"--SandboxedExecute.tmp_mb={lim.tmp_mb}"]
     common += [f"--Autograde.autograde_preprocessors={p}" for p in pre]
     if timeout is not None:

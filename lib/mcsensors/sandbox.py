@@ -250,7 +250,8 @@ class Limits:
     """What one kernel may use. The per-cell time limit is nbgrader's ``Execute.timeout``."""
 
     cpu_seconds: int = 300          # CPU time of the kernel process (SIGXCPU, then SIGKILL 5 s later)
-    memory_mb: int = 3072           # address space of the kernel process
+    memory_mb: int = 3072           # address space of each process; with cgroups, also the kernel and its children together
+    processes: int = 64             # processes and threads of the kernel and its children together (cgroups)
     file_mb: int = 64               # largest file it may write
     tmp_mb: int = 256               # size of its private /tmp (root only: a tmpfs)
     open_files: int = 256
@@ -265,6 +266,7 @@ class Probe:
     namespaces: bool       # private mount, PID and network namespaces (root)
     capabilities: bool     # can drop all capabilities (root)
     errors: list = field(default_factory=list)
+    cgroups: bool = False  # per-kernel pids and memory cgroups (root, cgroup v1 or v2 with both controllers)
 
     @property
     def files(self) -> bool:
@@ -315,8 +317,95 @@ def probe(refresh: bool = False) -> Probe:
                 ok[name] = False
                 errors.append(f"{name}: {e}")
         ns, caps = ok["ns"], ok["caps"]
-    _PROBE = Probe(abi, root, ns, caps, errors)
+    cg = bool(root and _cgroup_parents())
+    _PROBE = Probe(abi, root, ns, caps, errors, cg)
     return _PROBE
+
+
+# ---- cgroups: one budget for the kernel and all its children ---------------------------------
+
+def _cgroup_parents() -> dict:
+    """``{"pids": dir, "memory": dir}`` where this process may create child cgroups, or {}.
+
+    cgroup v1 (one hierarchy per controller) or v2 (one hierarchy with both controllers enabled).
+    """
+    try:
+        lines = Path("/proc/self/cgroup").read_text().splitlines()
+    except OSError:
+        return {}
+    v1, v2 = {}, None
+    for line in lines:
+        _, ctrls, path = line.split(":", 2)
+        for c in ctrls.split(","):
+            if c in ("pids", "memory"):
+                v1[c] = Path("/sys/fs/cgroup") / c / path.lstrip("/")
+        if ctrls == "":
+            v2 = path
+    out = {}
+    for c, d in v1.items():
+        if os.access(d, os.W_OK) and (d / "cgroup.procs").exists():
+            out[c] = d
+    if len(out) == 2:
+        return out
+    if v2 is not None:
+        for top in (Path("/sys/fs/cgroup"), Path("/sys/fs/cgroup/unified")):
+            d = top / v2.lstrip("/")
+            try:
+                ctl = (d / "cgroup.subtree_control").read_text().split()
+            except OSError:
+                continue
+            if {"pids", "memory"} <= set(ctl) and os.access(d, os.W_OK):
+                return {"pids": d, "memory": d, "v2": d}
+    return {}
+
+
+def _make_cgroups(name: str, lim: Limits) -> list[Path]:
+    """Create the kernel's cgroups with their limits; returns their folders (empty: not possible)."""
+    parents = _cgroup_parents()
+    if not parents:
+        return []
+    made = []
+    try:
+        if "v2" in parents:
+            d = parents["v2"] / name
+            d.mkdir()
+            made.append(d)
+            (d / "pids.max").write_text(str(lim.processes))
+            (d / "memory.max").write_text(str(lim.memory_mb * 2**20))
+            (d / "memory.swap.max").write_text("0") if (d / "memory.swap.max").exists() else None
+        else:
+            for c in ("pids", "memory"):
+                d = parents[c] / name
+                d.mkdir()
+                made.append(d)
+            (parents["pids"] / name / "pids.max").write_text(str(lim.processes))
+            (parents["memory"] / name / "memory.limit_in_bytes").write_text(str(lim.memory_mb * 2**20))
+    except OSError:
+        _remove_cgroups(made)
+        return []
+    return made
+
+
+def _remove_cgroups(dirs) -> None:
+    """Kill what is left in the cgroups and remove them."""
+    for d in dirs:
+        for _ in range(20):
+            try:
+                pids = [int(x) for x in (Path(d) / "cgroup.procs").read_text().split()]
+            except OSError:
+                break
+            if not pids:
+                break
+            for pid in pids:
+                try:
+                    os.kill(pid, signal.SIGKILL)
+                except ProcessLookupError:
+                    pass
+            time.sleep(0.05)
+        try:
+            os.rmdir(d)
+        except OSError:
+            pass
 
 
 def describe(p: Probe | None = None, limits: Limits | None = None) -> str:
@@ -327,12 +416,17 @@ def describe(p: Probe | None = None, limits: Limits | None = None) -> str:
     >>> print(describe(Probe(landlock_abi=0, root=False, namespaces=False, capabilities=False)))
     ... # doctest: +NORMALIZE_WHITESPACE
     sandbox: limits per kernel: 300 s CPU, 3072 MiB memory, 64 MiB per file, 256 open files;
+    kernel and children together: NOT limited (cgroups need root);
     files: NOT confined (Landlock needs Linux >= 5.13); network: NOT restricted; signals: NOT confined
     """
     p = p or probe()
     lim = limits or Limits()
     lines = [f"limits per kernel: {lim.cpu_seconds} s CPU, {lim.memory_mb} MiB memory, "
              f"{lim.file_mb} MiB per file, {lim.open_files} open files"]
+    if p.cgroups:
+        lines.append(f"kernel and children together: at most {lim.processes} processes and {lim.memory_mb} MiB (cgroups)")
+    else:
+        lines.append("kernel and children together: NOT limited (cgroups need root)")
     if p.files:
         lines.append("files: read only Python, mcsensors and the course data; write only a private folder")
     else:
@@ -528,6 +622,8 @@ def launch(argv=None) -> int:
         return 2
     cfg = json.loads(Path(argv[1]).read_text())
     conn = json.loads(Path(argv[3]).read_text())
+    for d in cfg.get("cgroups") or []:  # before anything forks: every process of the kernel is counted
+        Path(d, "cgroup.procs").write_text(str(os.getpid()))
     kernel_args = argv[4:]
     work_src = Path.cwd()
     if not cfg.get("namespaces"):
@@ -669,7 +765,10 @@ def _make_preprocessors():
         sandbox = Unicode("auto", help="auto: what the machine offers; require: refuse to grade "
                           "without Landlock; off: plain kernels (grader-side limits stay)").tag(config=True)
         cpu_seconds = Integer(Limits.cpu_seconds, help="CPU seconds per kernel").tag(config=True)
-        memory_mb = Integer(Limits.memory_mb, help="address space per kernel, MiB").tag(config=True)
+        memory_mb = Integer(Limits.memory_mb, help="address space per process, and (cgroups) memory of the "
+                            "kernel and its children together, MiB").tag(config=True)
+        processes = Integer(Limits.processes, help="processes of the kernel and its children together "
+                            "(cgroups)").tag(config=True)
         file_mb = Integer(Limits.file_mb, help="largest file a kernel may write, MiB").tag(config=True)
         tmp_mb = Integer(Limits.tmp_mb, help="private /tmp per kernel, MiB (root)").tag(config=True)
         notebook_timeout = Integer(900, help="wall-clock seconds per notebook; later cells fail").tag(config=True)
@@ -694,7 +793,7 @@ def _make_preprocessors():
                 return
             p = probe()
             if not self.namespaces and p.namespaces:
-                p = Probe(p.landlock_abi, p.root, False, p.capabilities, p.errors)
+                p = Probe(p.landlock_abi, p.root, False, p.capabilities, p.errors, p.cgroups)
             if mode == "require" and not p.files:
                 raise RuntimeError("the sandbox needs Landlock (Linux >= 5.13), which this kernel lacks; "
                                    "grade in a container, or pass --sandbox=off to grade unconfined")
@@ -737,6 +836,10 @@ def _make_preprocessors():
                 priv = sb["run"] / f"kernel{n}"
                 priv.mkdir(mode=0o700)
                 cfg["private_dir"] = str(priv)
+            if p.cgroups:
+                lim = Limits(cpu_seconds=self.cpu_seconds, memory_mb=self.memory_mb, processes=self.processes)
+                sb["cgroups"] = _make_cgroups(f"mcsensors-{os.getpid()}-{n}-{os.urandom(3).hex()}", lim)
+                cfg["cgroups"] = [str(d) for d in sb["cgroups"]]
             path = sb["run"] / f"kernel{n}.json"
             path.write_text(json.dumps(cfg))
             return path, ipc
@@ -943,6 +1046,8 @@ def _make_preprocessors():
             self.km = None
             self.kc = None
             sb = getattr(self, "_sb", None)
+            if sb is not None and sb.get("cgroups"):
+                _remove_cgroups(sb.pop("cgroups"))
             if sb is not None and not sb["probe"].namespaces:
                 n = _reap_strays(keep=sb.get("children", ()))
                 if n:

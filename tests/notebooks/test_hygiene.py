@@ -17,7 +17,7 @@ ids = lambda paths: [str(p.relative_to(ROOT)) for p in paths]  # noqa: E731
 
 def test_there_are_notebooks():
     assert (ROOT / "lectures" / "00_overview.ipynb") in ALL
-    assert SOURCES
+    assert SOURCES or not (ROOT / "solutions").exists()  # the students' edition has none
 
 
 @pytest.mark.parametrize("path", ALL, ids=ids(ALL))
