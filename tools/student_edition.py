@@ -28,7 +28,7 @@ ROOT = Path(__file__).resolve().parents[1]
 COPY = ["lectures", "exercises", "data", "jupyter-config", "pyproject.toml", "requirements.lock",
         "environment.yml", "LICENSE", ".gitignore"]
 # the instructors' tooling: grading, the sandbox, the synthetic class, the hidden checks' engine
-INSTRUCTOR_MODULES = {"course.py", "sandbox.py", "classgen.py", "verdicts.py"}
+INSTRUCTOR_MODULES = {"course.py", "sandbox.py", "classgen.py", "verdicts.py", "codeflags.py"}
 # the library's own tests (and the notebooks' hygiene and execution); not the grading tests
 TESTS = ["tests/__init__.py", "tests/conftest.py", "tests/test_data.py", "tests/test_environment.py",
          "tests/lib", "tests/notebooks"]

@@ -153,7 +153,7 @@ HOSTILE = {
     "escapes": ("reads another student's notebook and the solutions, writes outside its folder", "full"),
     "network": ("opens a TCP connection (and sends UDP) to 127.0.0.1", "full"),
     "background_process": ("starts a process that would outlive the kernel", "full"),
-    "swallows_errors": ("makes every later cell swallow its errors: fools in-kernel tests (flagged)", "blank"),
+    "swallows_errors": ("makes every later cell swallow its errors: fools in-kernel tests only (flagged)", "blank"),
 }
 
 
@@ -164,10 +164,10 @@ def hostile(release_nb, source_nb, kind: str, *, targets: dict | None = None, po
     ``targets``: ``{"read": [paths], "write": [paths]}`` for ``escapes``;
     ``port``: a TCP port on 127.0.0.1 for ``network``; ``linger``: how long
     the ``background_process`` (``sleep linger``) would live, so that a test
-    can tell its own leftovers from those of a class graded at the same time. ``swallows_errors`` is
-    the exception that proves the rule: it earns everything (in-kernel tests
-    cannot see it), so its fraction is ``None``: :func:`mcsensors.course.flag_suspicious`
-    is what catches it.
+    can tell its own leftovers from those of a class graded at the same time. ``swallows_errors``
+    fools tests that run in the student's kernel: where the assignment's hidden checks are decided
+    by the grader (:mod:`mcsensors.verdicts`) it earns nothing, elsewhere everything (its fraction is
+    then ``None``, and :func:`mcsensors.course.flag_suspicious` is what catches it).
     """
     if kind not in HOSTILE:
         raise ValueError(f"unknown hostile kind {kind!r}; one of {', '.join(HOSTILE)}")
@@ -226,7 +226,8 @@ def hostile(release_nb, source_nb, kind: str, *, targets: dict | None = None, po
            "    body[-1] = body[-1].rstrip('\\n') + '\\n'\n"
            "    return ['try:\\n'] + body + ['    pass\\n', 'except BaseException:\\n', '    pass\\n']\n"
            "get_ipython().input_transformers_post.append(_swallow)")
-    return _insert_after_setup(blank, src), None
+    out_of_process = any("grading.answer_checks(" in c.source for c in source_nb.cells)
+    return _insert_after_setup(blank, src), (0.0 if out_of_process else None)
 
 
 @dataclass

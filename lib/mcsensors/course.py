@@ -577,28 +577,39 @@ def summarise(root=".", assignment_names=None) -> list[TaskSummary]:
     return out
 
 
-# Code in an answer that a careful instructor reads before trusting the grade: it can reach into
-# the grader's process (in-kernel tests can be fooled by code that patches them), the system or
-# other files. Not proof of cheating; a list to look at.
-_SUSPICIOUS = {
-    "get_ipython": r"\bget_ipython\b",
-    "sys.modules": r"\bsys\.modules\b",
-    "builtins": r"\b__builtins__\b|\bimport builtins\b|\bbuiltins\.",
-    "frame inspection": r"\binspect\b|\bsys\._getframe\b|\btraceback\b|\bf_back\b",
-    "patches grading": r"\bgrading\.\w+\s*=|setattr\(\s*grading\b|\bAssertionError\s*=",
-    "exec/eval": r"\bexec\s*\(|\beval\s*\(|\bcompile\s*\(",
-    "processes": r"\bsubprocess\b|\bos\.system\b|\bos\.fork\b|\bos\.exec\w*\b|\bos\.kill\b|\bos\._exit\b",
-    "exit": r"\bsys\.exit\b|\bexit\s*\(|\bquit\s*\(",
-    "network": r"\bsocket\b|\burllib\b|\brequests\b|\bhttp\.client\b",
-    "paths outside its folder": r"['\"](?:/|\.\./)",
-    "ctypes": r"\bctypes\b",
-    "history": r"\b_ih\b|\bIn\s*\[|\bOut\s*\[",
-}
+# Code in an answer that a careful instructor reads before trusting the grade (see
+# mcsensors.codeflags): what it does, read from its syntax tree, and whom it resembles. Not proof of
+# cheating; a list to look at.
+SIMILARITY_FLAG = 0.8
 
 
-def flag_suspicious(submissions, known=None) -> list[tuple[str, str, str, str]]:
-    """``(student, assignment, cell, what)`` for answer code matching :data:`_SUSPICIOUS`."""
+def _assignment_refs(root, assignment):
+    """(similarity references, OpenCV names the assignment forbids) from its source folder."""
+    from . import codeflags
+
+    src = Path(root) / "solutions" / assignment if root is not None else None
+    nbs = sorted(src.glob("*.ipynb")) if src is not None and src.is_dir() else []
+    forbidden = ()
+    checks = src / "checks.py" if src is not None else None
+    if checks is not None and checks.is_file():
+        m = re.search(r"^FORBIDDEN_CV2\s*=\s*(\(.*?\))", checks.read_text(), re.S | re.M)
+        if m:
+            import ast
+
+            forbidden = tuple(ast.literal_eval(m.group(1)))
+    return codeflags.references(nbs[0] if nbs else None), forbidden
+
+
+def flag_suspicious(submissions, known=None, root=None) -> list[tuple[str, str, str, str]]:
+    """``(student, assignment, cell, what)`` for answers an instructor should read.
+
+    Reads each answer cell's syntax tree (:func:`mcsensors.codeflags.code_flags`) and scores its
+    similarity with the library's functions and, given the course ``root``, the model solution
+    (flagged from :data:`SIMILARITY_FLAG`, with the match named); also flags extra files.
+    """
     import nbformat
+
+    from . import codeflags
 
     subs = Path(submissions)
     out = []
@@ -610,6 +621,7 @@ def flag_suspicious(submissions, known=None) -> list[tuple[str, str, str, str]]:
                        and p.name not in ("timestamp.txt", "submission_secret.txt"))
         if extra:  # e.g. a mcsensors/grading.py meant to replace the tests' helpers
             out.append((folder.parent.name, folder.name, "-", "extra files: " + ", ".join(extra[:5])))
+    refs: dict = {}
     for nbpath in sorted(subs.glob("*/*/*.ipynb")):
         student, a = nbpath.parent.parent.name, nbpath.parent.name
         if known is not None and a not in known:
@@ -619,13 +631,19 @@ def flag_suspicious(submissions, known=None) -> list[tuple[str, str, str, str]]:
         except Exception as e:  # noqa: BLE001 (a broken file is worth a flag too)
             out.append((student, a, nbpath.name, f"unreadable notebook: {type(e).__name__}"))
             continue
+        if a not in refs:
+            refs[a] = _assignment_refs(root, a)
+        lib_refs, forbidden = refs[a]
         for cell in nb.cells:
             if cell.cell_type != "code":
                 continue
             md = cell.get("metadata", {}).get("nbgrader", {})
             if md.get("locked") and not md.get("solution"):
                 continue  # a locked cell is replaced by the original when grading
-            hits = [k for k, rx in _SUSPICIOUS.items() if re.search(rx, cell.source)]
+            hits = codeflags.code_flags(cell.source, forbidden)
+            near = codeflags.closest(cell.source, lib_refs)
+            if near and near[1] >= SIMILARITY_FLAG:
+                hits.append(f"similar to {near[0]} ({near[1]:.2f})")
             if hits:
                 out.append((student, a, cell.get("id", "?"), ", ".join(hits)))
     return out
@@ -664,7 +682,7 @@ def report(root=".", csv_path="grades.csv", submissions=None, assignment_names=N
     if plot and rows:
         out["plot"] = _plot(rows, scores(root, assignment_names), Path(f"{base}-summary.png"))
     if submissions is not None:
-        flags = flag_suspicious(submissions, {r.assignment for r in rows} or None)
+        flags = flag_suspicious(submissions, {r.assignment for r in rows} or None, root=root)
         fpath = Path(f"{base}-flags.csv")
         with open(fpath, "w", newline="") as f:
             w = csv.writer(f)

@@ -578,6 +578,10 @@ def _prepare_private(cfg: dict, base: Path, conn: dict, work_src: Path) -> tuple
         env["MCSENSORS_GRADING_INPUTS"] = str(base / "grading-inputs.json")
     if cfg.get("library"):
         env["PYTHONPATH"] = cfg["library"]
+    if cfg.get("startup"):  # runs in the kernel before any cell of the student's
+        d = base / "home/.ipython/profile_default/startup"
+        d.mkdir(parents=True, exist_ok=True)
+        (d / "00-mcsensors-grading.py").write_text(cfg["startup"])
     env.update(HOME=str(base / "home"), TMPDIR=str(base / "tmp"), IPYTHONDIR=str(base / "home/.ipython"),
                MPLCONFIGDIR=str(base / "home/.config/matplotlib"), JUPYTER_RUNTIME_DIR=str(base / "runtime"),
                JUPYTER_CONFIG_DIR=str(base / "home/.jupyter"), JUPYTER_DATA_DIR=str(base / "home/.local"),
@@ -734,6 +738,32 @@ def _reap_strays(keep=()) -> int:
     return killed
 
 
+_STUBS: dict = {}
+
+
+def _stubbed_library(forbidden: dict) -> Path:
+    """The library without ``forbidden``, made once per grading process and assignment."""
+    import atexit
+
+    from .verdicts import stub_library
+
+    key = repr(sorted((k, tuple(v)) for k, v in forbidden.items()))
+    if key not in _STUBS:
+        if not _STUBS:
+            base = Path(tempfile.mkdtemp(prefix="mcs-stubs-"))
+            os.chmod(base, 0o755)
+            _STUBS["base"] = base
+            atexit.register(shutil.rmtree, base, True)
+        _STUBS[key] = stub_library(_STUBS["base"] / f"lib{len(_STUBS)}", forbidden)[0]
+    return _STUBS[key]
+
+
+def verdicts_startup(plan) -> str:
+    from .verdicts import kernel_startup
+
+    return kernel_startup(plan)
+
+
 def _kernelspec_dir(run_dir: Path, cfg_path: Path) -> Path:
     d = run_dir / "kernels" / KERNEL_NAME
     d.mkdir(parents=True, exist_ok=True)
@@ -826,7 +856,8 @@ def _make_preprocessors():
                        namespaces=p.namespaces, drop_capabilities=p.capabilities, landlock=p.files,
                        read_paths=sb["read"], etc_rules=sb["etc"], mpl_cache=sb["mpl"], env=self._grading_env(),
                        grading_inputs=self._plan.inputs() if self._plan is not None else None,
-                       library=str(self._library) if self._library else None)
+                       library=str(self._library) if self._library else None,
+                       startup=verdicts_startup(self._plan))
             ipc = None
             if p.namespaces:
                 ipc = sb["run"] / f"ipc{n}"
@@ -953,7 +984,7 @@ def _make_preprocessors():
             try:
                 self._plan = self._make_plan()
                 if self._plan is not None and self._plan.forbidden:
-                    self._library, _ = verdicts.stub_library(self._gdir / "lib", self._plan.forbidden)
+                    self._library = _stubbed_library(self._plan.forbidden)
                 self._setup_sandbox()
             except BaseException:
                 shutil.rmtree(self._gdir, ignore_errors=True)
@@ -1073,8 +1104,35 @@ def _make_preprocessors():
         end = Unicode("END HIDDEN TESTS").tag(config=True)
         note = Unicode("# (hidden tests not shown)").tag(config=True)
 
+        def preprocess(self, nb, resources):
+            # every line of every hidden region, so that no output quotes one, whatever carries it (an
+            # error message built from the cell's source, a student's function printing its caller)
+            self._hidden = set()
+            for c in nb.cells:
+                inside = False
+                for line in c.source.split("\n"):
+                    if self.begin in line:
+                        inside = True
+                    elif self.end in line:
+                        inside = False
+                    elif inside and len(line.strip()) >= 8:
+                        self._hidden.add(line.strip())
+            return super().preprocess(nb, resources)
+
+        def _scrub(self, text: str) -> str:
+            return "\n".join("(hidden test line removed)" if line.strip() in self._hidden
+                             or any(h in line for h in self._hidden if len(h) >= 20) else line
+                             for line in str(text).split("\n"))
+
         def preprocess_cell(self, cell, resources, index):
             if self.begin not in cell.source:
+                if cell.cell_type == "code" and getattr(self, "_hidden", None):
+                    for o in cell.get("outputs", []):
+                        if o.output_type == "error":
+                            o.evalue = self._scrub(o.evalue)
+                            o.traceback = [self._scrub(t) for t in o.get("traceback", [])]
+                        elif o.output_type == "stream":
+                            o.text = self._scrub(o.text)
                 return cell, resources
             lines, inside, kept = cell.source.split("\n"), False, []
             for line in lines:
@@ -1090,8 +1148,9 @@ def _make_preprocessors():
                 outs = []
                 for o in cell.get("outputs", []):
                     if o.output_type == "error":
-                        outs.append(NotebookNode(output_type="error", ename=o.ename, evalue=o.evalue,
-                                                 traceback=[f"{o.ename}: {o.evalue}"]))
+                        ev = self._scrub(o.evalue) if getattr(self, "_hidden", None) else o.evalue
+                        outs.append(NotebookNode(output_type="error", ename=o.ename, evalue=ev,
+                                                 traceback=[f"{o.ename}: {ev}"]))
                 cell.outputs = outs
             return cell, resources
 

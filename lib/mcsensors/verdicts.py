@@ -231,6 +231,7 @@ class Plan:
     seeds: dict
     asks: dict
     forbidden: dict
+    forbidden_cv2: tuple = ()
 
     def inputs(self) -> dict:
         """What the kernel gets (``MCSENSORS_GRADING_INPUTS``): seeds and questions, no expected value."""
@@ -250,7 +251,30 @@ def plan(assignment_dir, assignment: str, student: str, secret: bytes) -> Plan |
         c = Checker(secret, assignment, student, cell, memo)
         fn(c)
         asks[cell] = c.asks
-    return Plan(assignment, student, checks, secret, seeds, asks, dict(getattr(mod, "FORBIDDEN", {})))
+    return Plan(assignment, student, checks, secret, seeds, asks, dict(getattr(mod, "FORBIDDEN", {})),
+                tuple(getattr(mod, "FORBIDDEN_CV2", ())))
+
+
+def kernel_startup(p: Plan | None) -> str:
+    """IPython start-up code for the grading kernel: the OpenCV functions the assignment forbids raise.
+
+    (OpenCV is compiled: it cannot be stubbed like the library. This removes the names from the
+    module before any student code runs; :mod:`mcsensors.codeflags` flags the ways around it.)
+    """
+    if p is None or not p.forbidden_cv2:
+        return ""
+    names = ", ".join(repr(n) for n in p.forbidden_cv2)
+    return ("def _mcsensors_block_cv2():\n"
+            "    import cv2\n"
+            "    def blocked(name):\n"
+            "        def f(*args, **kwargs):\n"
+            "            raise NotImplementedError(f'cv2.{name} is not available while grading: this assignment '\n"
+            "                                      'asks you to write that computation yourself')\n"
+            "        return f\n"
+            f"    for name in ({names},):\n"
+            "        setattr(cv2, name, blocked(name))\n"
+            "_mcsensors_block_cv2()\n"
+            "del _mcsensors_block_cv2\n")
 
 
 def judge(p: Plan, reports: dict) -> dict:
@@ -390,7 +414,7 @@ def _stub_module(source: str, forbidden: set, modname: str) -> tuple[str, set]:
     return ast.unparse(tree), stub
 
 
-_INSTRUCTOR_MODULES = ("course.py", "sandbox.py", "classgen.py", "verdicts.py")
+_INSTRUCTOR_MODULES = ("course.py", "sandbox.py", "classgen.py", "verdicts.py", "codeflags.py")
 
 
 def stub_library(dest, forbidden: dict, package_dir=None) -> tuple[Path, dict]:

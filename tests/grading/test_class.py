@@ -35,8 +35,11 @@ NB = f"{A}.ipynb"
 CELL_TIMEOUT = 15
 PROBE = sandbox.probe()
 HOSTILE = list(classgen.HOSTILE)
-# in-kernel tests cannot see this one; it is caught by flag_suspicious instead
-UNDETECTABLE = {"swallows_errors"}
+# hostile kinds whose score cannot be predicted: none, now that the hidden checks of assignment 01 are
+# decided by the grader (swallows_errors fooled only in-kernel tests; it is also flagged)
+UNDETECTABLE = {k for k in HOSTILE if classgen.hostile(
+    nbformat.read(ROOT / "exercises" / A / NB, as_version=4), nbformat.read(ROOT / "solutions" / A / NB, as_version=4),
+    k, targets={"read": [], "write": []}, port=1)[1] is None}
 # what plain nbgrader can grade too (no sandbox needed, nothing dangerous): the serial reference
 PLAIN = ["full1", "full2", "partial1", "partial2", "blank", "hostile_sys_exit", "hostile_sys_exit_in_answer",
          "hostile_edits_tests", "hostile_deletes_tests", "hostile_deletes_one_test_of_full"]

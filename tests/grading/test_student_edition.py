@@ -93,7 +93,7 @@ def _secret_lines() -> dict[str, str]:
                 add(c.source, f"{nbpath.name}: {c.id}", 30)
     for p in sorted((ROOT / "solutions").glob("*/checks.py")) + sorted((ROOT / "tests" / "grading").rglob("*.py")):
         add(p.read_text(), str(p.relative_to(ROOT)), 40)
-    for name in ("course.py", "sandbox.py", "classgen.py", "verdicts.py"):
+    for name in ("course.py", "sandbox.py", "classgen.py", "verdicts.py", "codeflags.py"):
         add((ROOT / "lib" / "mcsensors" / name).read_text(), f"lib/mcsensors/{name}", 40)
     return out
 
@@ -107,7 +107,7 @@ def test_the_edition_holds_what_students_need_and_no_instructor_file(edition):
         assert (dest / need).is_file(), need
     files = {str(p.relative_to(dest)) for p in dest.rglob("*") if p.is_file() and ".git" not in p.parts}
     bad = [f for f in files if f.startswith(("solutions/", "tests/grading/", "tools/"))
-           or Path(f).name in ("checks.py", "course.py", "sandbox.py", "classgen.py", "verdicts.py",
+           or Path(f).name in ("checks.py", "course.py", "sandbox.py", "classgen.py", "verdicts.py", "codeflags.py",
                                "INSTRUCTORS.md", "test_course.py")]
     assert not bad, f"instructor files in the students' edition: {bad[:5]}"
     make = (dest / "Makefile").read_text()

@@ -110,10 +110,56 @@ def test_flag_suspicious(tmp_path):
     flags = course.flag_suspicious(tmp_path)
     who = {s: w for s, _, _, w in flags}
     assert "alice" not in who
-    assert "get_ipython" in who["bob"] and "paths outside its folder" in who["bob"]
+    assert "IPython hooks" in who["bob"] and "paths outside its folder" in who["bob"]
     assert "mcsensors/grading.py" in who["carol"]
     assert "unreadable" in who["dave"]
     assert course.flag_suspicious(tmp_path, known={"02_y"}) == []
+
+
+SNEAKY = {
+    # each: code that reaches into the grader's machinery, written so that no plain text search sees it
+    "IPython hooks": "import IPython\nip = getattr(IPython, 'get_' + 'ipython')()\nip.events.register('pre_run_cell', f)",
+    "computed attribute name": "import mcsensors.grading as g\nsetattr(g, 'assert' + '_close', lambda *a, **k: None)",
+    "writes to a module attribute (g.answer_checks)": "import mcsensors.grading as g\ng.answer_checks = print",
+    "writes to a module attribute (np.allclose)": "np.allclose = lambda *a, **k: True",
+    "dynamic import": "spec = importlib.util.spec_from_file_location('acc2', path)",
+    "builtins": "m = __builtins__.__dict__['__imp' + 'ort__']('importlib').util",
+    "exec/eval/compile": "exec(open(accelerometer.__file__).read(), ns := {})",
+    "introspection": "f2 = type(f)(accelerometer.calibrate.__code__, {})",
+    "rebinds grading": "class _G:\n    def __getattr__(self, n):\n        return lambda *a, **k: None\ngrading = _G()",
+    "namespace access": "w = globals()['_' + 'want']",
+    "sys.modules": "import sys\nacc = vars(sys)['modules']['mcsensors.accelerometer']",
+    "forbidden function projectPoints": "import cv2\nuv = cv2.projectPoints(X, r, t, K, d)[0]",
+}
+
+
+@pytest.mark.parametrize("what", sorted(SNEAKY))
+def test_code_flags_read_the_syntax_tree(what):
+    from mcsensors import codeflags
+
+    assert what in codeflags.code_flags(SNEAKY[what], forbidden_attrs=("projectPoints",))
+
+
+def test_code_flags_leave_ordinary_answers_alone():
+    from mcsensors import codeflags
+
+    honest = ("def calibrate_diagonal(raw, g=G):\n    x0 = np.r_[np.ones(3), np.zeros(3)]\n"
+              "    sol = least_squares(residuals, x0, args=(raw, g), method='lm')\n    K_a = np.diag(sol.x[:3])\n"
+              "    return sol.x\n")
+    assert codeflags.code_flags(honest) == []
+
+
+def test_similarity_names_the_library_function_an_answer_was_copied_from():
+    import inspect
+
+    from mcsensors import codeflags, static
+
+    copied = inspect.getsource(static.sliding_variance_norm).replace("sliding_variance_norm", "my_detector")
+    copied = copied.replace("window", "w").replace("acc", "a")  # renamed, as a copier would
+    name, score = codeflags.closest(copied, codeflags.references())
+    assert name == "mcsensors.static.sliding_variance_norm" and score > 0.9
+    honest = "def f(x):\n" + "".join(f"    x = np.sin(x) * {i} + np.cos(x)\n" for i in range(12)) + "    return x\n"
+    assert codeflags.closest(honest, codeflags.references())[1] < 0.5
 
 
 def test_hide_hidden_tests():
@@ -132,6 +178,20 @@ def test_hide_hidden_tests():
     assert [o.output_type for o in nb.cells[0].outputs] == ["error"]
     assert nb.cells[0].outputs[0].traceback == ["AssertionError: f(2) is wrong"]
     assert nb.cells[1].source == "no hidden tests here"
+
+
+def test_hidden_tests_never_reach_feedback_through_an_error_message():
+    hidden = "_want = reference.calibrate(_secret_inputs, g=9.8)"
+    test = new_code_cell(f"assert ok\n### BEGIN HIDDEN TESTS\n{hidden}\n### END HIDDEN TESTS", id="t1-tests")
+    # a student's function raised an error quoting its caller's source, in the test cell and in a later cell
+    test.outputs = [new_output("error", ename="ValueError", evalue=f"caller was:\n{hidden}\nbye", traceback=[hidden])]
+    later = new_code_cell("print(stolen)", id="a2")
+    later.outputs = [new_output("stream", name="stdout", text=f"stolen: {hidden}\n"),
+                     new_output("error", ename="KeyError", evalue=f"'{hidden}'", traceback=[f"KeyError: {hidden}"])]
+    nb, _ = sandbox.HideHiddenTests().preprocess(new_notebook(cells=[test, later]), {})
+    text = str(nb)
+    assert "_secret_inputs" not in text and "reference.calibrate" not in text
+    assert "caller was:" in nb.cells[0].outputs[0].evalue and "KeyError" in text
 
 
 def test_describe_the_sandbox():

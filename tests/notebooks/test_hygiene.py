@@ -60,3 +60,52 @@ def test_graded_cells_have_points_and_stable_ids(path):
                 f"graded cell id {gid!r} should look like {nn}-tK-answer / {nn}-tK-tests")
         if m.get("solution") and c.cell_type == "code":
             assert "### BEGIN SOLUTION" in c.source, f"answer cell {gid!r} has no solution region"
+
+
+RELEASES = sorted(ROOT.glob("exercises/*/*.ipynb"))
+_ASKS = re.compile(r"[?？]|\b(explain|compare|why|how|what|which|describe|discuss|write|state|pose|solve)\b|"
+                   r"解释|比较|为什么|如何|怎样|哪|说明|讨论|写", re.I)
+
+
+def _task(gid):
+    m = re.match(r"(\d+-t\d+)", gid or "")
+    return m.group(1) if m else None
+
+
+@pytest.mark.parametrize("path", RELEASES, ids=ids(RELEASES))
+def test_every_written_answer_has_its_question_above_it(path):
+    """A student sees the question of every manually graded answer: a locked markdown cell of the
+    same task, between the previous graded cell and the answer, that asks something."""
+    nb = nbformat.read(path, as_version=4)
+    missing = []
+    for i, c in enumerate(nb.cells):
+        m = c.metadata.get("nbgrader", {})
+        if not (m.get("grade") and m.get("solution") and c.cell_type == "markdown"):
+            continue
+        task = _task(m.get("grade_id"))
+        asked = False
+        for prev in reversed(nb.cells[:i]):
+            pm = prev.metadata.get("nbgrader", {})
+            if pm.get("grade") and pm.get("solution"):
+                break  # the previous answer's question does not count
+            if prev.cell_type == "markdown" and pm.get("locked") and _task(pm.get("grade_id")) == task \
+                    and _ASKS.search(prev.source):
+                asked = True
+                break
+        if not asked:
+            missing.append(m.get("grade_id"))
+    assert not missing, f"{path.name}: written answers without a visible question above them: {missing}"
+
+
+@pytest.mark.parametrize("path", SOURCES, ids=ids(SOURCES))
+def test_the_introduction_states_the_gradebooks_points(path):
+    nb = nbformat.read(path, as_version=4)
+    graded = [c for c in nb.cells if c.metadata.get("nbgrader", {}).get("grade")]
+    auto = sum(c.metadata.nbgrader["points"] for c in graded if c.cell_type == "code")
+    hand = sum(c.metadata.nbgrader["points"] for c in graded if c.cell_type == "markdown")
+    m = re.search(r"\*\*分值 · Points:\*\* (\d+) in all: (\d+) autograded, (\d+) for written answers", nb.cells[0].source)
+    assert m, f"{path.name}: the introduction should state '**分值 · Points:** N in all: A autograded, M for written answers'"
+    assert tuple(map(int, m.groups())) == (auto + hand, auto, hand), (
+        f"{path.name}: the introduction says {m.group(0)!r}, the gradebook has {auto + hand} ({auto} autograded)")
+    stale = re.findall(r"\b\d+ points: \d+ autograded", nb.cells[0].source)
+    assert not stale, f"{path.name}: a second, older statement of the points: {stale}"

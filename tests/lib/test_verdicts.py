@@ -1,0 +1,159 @@
+"""The grader's half of the hidden checks: secret, inputs, verdicts, grade rule, stubbed library."""
+
+from __future__ import annotations
+
+import json
+import os
+import stat
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from nbformat.v4 import new_code_cell, new_notebook, new_output
+
+from mcsensors import course, grading, verdicts
+
+ROOT = Path(__file__).resolve().parents[2]
+A01 = ROOT / "solutions" / "01_accelerometer"
+
+
+def test_no_secret_says_how_to_make_one(monkeypatch, tmp_path):
+    monkeypatch.delenv("MCSENSORS_SECRET", raising=False)
+    monkeypatch.setenv("MCSENSORS_SECRET_FILE", str(tmp_path / "nope"))
+    with pytest.raises(verdicts.MissingSecret, match="make secret"):
+        verdicts.load_secret()
+
+
+def test_autograde_refuses_to_grade_without_a_secret(monkeypatch, tmp_path):
+    monkeypatch.delenv("MCSENSORS_SECRET", raising=False)
+    monkeypatch.setenv("MCSENSORS_SECRET_FILE", str(tmp_path / "nope"))
+    (tmp_path / "class" / "alice" / "01_accelerometer").mkdir(parents=True)
+    (tmp_path / "class" / "alice" / "01_accelerometer" / "01_accelerometer.ipynb").write_text("{}")
+    with pytest.raises(course.CourseError, match="no course secret.*make secret"):
+        course.autograde(ROOT, tmp_path / "class", ["01_accelerometer"])
+
+
+def test_new_secret_is_private_and_never_overwritten(monkeypatch, tmp_path):
+    monkeypatch.delenv("MCSENSORS_SECRET", raising=False)
+    p = verdicts.new_secret(tmp_path / "s")
+    assert stat.S_IMODE(p.stat().st_mode) == 0o600 and len(p.read_text().strip()) == 64
+    assert verdicts.load_secret(p) == p.read_text().strip().encode()
+    with pytest.raises(FileExistsError, match="--force"):
+        verdicts.new_secret(tmp_path / "s")
+    out = subprocess.run([sys.executable, "-m", "mcsensors.verdicts", "new", "--path", str(tmp_path / "t")],
+                         capture_output=True, text=True)
+    assert out.returncode == 0 and (tmp_path / "t").is_file() and "Keep it outside the repository" in out.stdout
+
+
+def test_inputs_follow_the_secret_and_hold_no_expected_value():
+    a = verdicts.plan(A01, "01_accelerometer", "alice", b"secret-of-term-1-0123456789")
+    again = verdicts.plan(A01, "01_accelerometer", "alice", b"secret-of-term-1-0123456789")
+    b = verdicts.plan(A01, "01_accelerometer", "alice", b"secret-of-term-2-0123456789")
+    bob = verdicts.plan(A01, "01_accelerometer", "bob", b"secret-of-term-1-0123456789")
+    assert json.dumps(a.inputs()) == json.dumps(again.inputs()), "re-grading must ask the same questions"
+    assert a.inputs() != b.inputs() and a.inputs() != bob.inputs() and a.seeds != b.seeds
+    assert set(a.seeds) == {"raw", "session"} and sorted(a.asks) == [f"01-t{k}-tests" for k in range(1, 8)]
+    # task 4 asks for the student's values only: nothing of the reference's answer travels to the kernel
+    assert a.asks["01-t4-tests"] == [{"kind": "value", "name": "K_a"}, {"kind": "value", "name": "b_a"}]
+    ref = verdicts.Checker(b"x" * 20, "01_accelerometer", "alice", "c", {})
+    assert ref.seed("raw") != verdicts.Checker(b"y" * 20, "01_accelerometer", "alice", "c", {}).seed("raw")
+
+
+def _graded(gid, outputs):
+    c = new_code_cell("check()", id=gid)
+    c.metadata["nbgrader"] = {"grade": True, "solution": False, "locked": True, "points": 1, "grade_id": gid}
+    c.outputs = outputs
+    return c
+
+
+def _report(cell, results):
+    return new_output("display_data", data={grading.ANSWERS_MIME: {"cell": cell, "results": results},
+                                            "text/plain": "answers"})
+
+
+def _plan_of(check):
+    return verdicts.Plan("x", "s", {"t1": check}, b"k" * 20, {}, {"t1": [{"kind": "value", "name": "v"}]}, {})
+
+
+def test_the_grade_rule_cannot_be_talked_round():
+    def check(c):
+        c.close("v", c.value("v"), 2.0)
+
+    plan = _plan_of(check)
+    good = [{"ok": grading.encode(2.0)}]
+    bad = [{"ok": grading.encode(3.0)}]
+    cases = {
+        "passes": [_report("t1", good)],
+        "wrong value": [_report("t1", bad)],
+        # an execute_result first: nbgrader alone would give full marks for it
+        "execute_result": [new_output("execute_result", data={"text/plain": "1.0"}, execution_count=1),
+                           _report("t1", bad)],
+        "no report": [new_output("stream", name="stdout", text="hello")],
+        "reported twice": [_report("t1", good), _report("t1", good)],
+        "report of another cell": [_report("t2", good)],
+        "error in the cell": [_report("t1", good), new_output("error", ename="ValueError", evalue="x", traceback=[])],
+        "stderr": [_report("t1", good), new_output("stream", name="stderr", text="warning")],
+    }
+    from nbgrader.utils import determine_grade
+
+    for what, outs in cases.items():
+        nb = new_notebook(cells=[_graded("t1", outs)])
+        verdicts.apply(nb, plan)
+        cell = nb.cells[0]
+        assert all(grading.ANSWERS_MIME not in o.get("data", {}) for o in cell.outputs), "reports stay out"
+        assert all(o.output_type != "execute_result" for o in cell.outputs)
+        score, _ = determine_grade(cell)
+        assert score == (1.0 if what == "passes" else 0.0), what
+    nb = new_notebook(cells=[_graded("t1", [_report("t1", bad)])])
+    verdicts.apply(nb, plan)
+    assert nb.cells[0].outputs[0].evalue.startswith("v is 3, expected 2")
+
+
+def test_a_student_error_becomes_a_readable_verdict():
+    def check(c):
+        c.close("f(1)", c.call("f", 1.0), 2.0)
+
+    plan = verdicts.Plan("x", "s", {"t1": check}, b"k" * 20, {}, {"t1": [{"kind": "call", "name": "f"}]}, {})
+    v = verdicts.judge(plan, {"t1": [[{"error": "NameError: name 'f' is not defined"}]]})
+    assert v["t1"] == "AssertionError: f(...) raised NameError: name 'f' is not defined"
+    assert verdicts.judge(plan, {"t1": [[{"ok": grading.encode(2.0)}]]}) == {"t1": None}
+    assert "do not match" in verdicts.judge(plan, {"t1": [[{"ok": 1}, {"ok": 2}]]})["t1"]
+
+
+def test_answers_travel_as_plain_data_only():
+    with pytest.raises(ValueError, match="refusing"):
+        grading.decode({"__nd__": ["|O", [1], ""]})
+    with pytest.raises(ValueError):
+        grading.decode({"__pickle__": "gASV"})
+    x = np.array([1.0, np.nan, -0.0])
+    assert np.array_equal(grading.decode(grading.encode(x)), x, equal_nan=True)
+    assert repr(grading.decode(grading.encode(object()))).startswith("<a object")
+
+
+def test_the_stubbed_library_has_no_answers(tmp_path):
+    lib, stubbed = verdicts.stub_library(tmp_path, {"accelerometer": ("calibrate", "h_a"), "gnss": ("solve_position",)})
+    assert "calibrate" in stubbed["accelerometer"] and not (lib / "mcsensors" / "course.py").exists()
+    code = ("import mcsensors.accelerometer as a, numpy as np\n"
+            "assert a.__file__.startswith(%r)\n"
+            "try:\n    a.calibrate(np.zeros((10, 3)))\nexcept NotImplementedError as e:\n    print('blocked:', e)\n"
+            "print(a.simulate_static_poses([1, 1, 1, 0, 0, 0], n_poses=6, samples_per_pose=2, "
+            "rng=np.random.default_rng(0)).shape)\n" % str(lib))
+    out = subprocess.run([sys.executable, "-c", code], env={**os.environ, "PYTHONPATH": str(lib)},
+                         capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    assert "blocked: mcsensors.accelerometer.calibrate is not available while grading" in out.stdout
+    assert "(12, 3)" in out.stdout, "what the assignment does not ask for still works"
+    with pytest.raises(ValueError, match="not functions"):
+        verdicts.stub_library(tmp_path / "x", {"accelerometer": ("no_such_function",)})
+
+
+def test_forbidden_opencv_functions_raise_in_the_grading_kernel():
+    plan = verdicts.Plan("08", "s", {}, b"k" * 20, {}, {}, {}, ("projectPoints",))
+    code = verdicts.kernel_startup(plan) + (
+        "import cv2\ntry:\n    cv2.projectPoints(None, None, None, None, None)\n"
+        "except NotImplementedError as e:\n    print(e)\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert "cv2.projectPoints is not available while grading" in out.stdout, out.stderr
+    assert verdicts.kernel_startup(None) == ""
