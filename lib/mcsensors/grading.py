@@ -1,10 +1,10 @@
 """Helpers for the test cells of the graded notebooks.
 
-The test cells of ``exercises/`` call these so that a failing check tells the
-student *what* was wrong (shape, NaN, which entry, by how much) instead of a
-bare ``AssertionError``. Hidden tests also use :func:`reference_disabled` to
-make sure an answer does its own work rather than calling the library's
-reference implementation.
+The visible test cells of ``exercises/`` call :func:`assert_close` and
+:func:`assert_shape` so that a failing check tells the student *what* was wrong
+(shape, NaN, which entry, by how much) instead of a bare ``AssertionError``.
+The rest is the student's side of grading (:func:`seed`, :func:`answer_checks`):
+the verdicts themselves are decided by the grader, in its own process.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ import importlib
 
 import numpy as np
 
-__all__ = ["assert_close", "assert_shape", "reference_disabled"]
+__all__ = ["assert_close", "assert_shape", "seed", "answer_checks", "encode", "decode", "ANSWERS_MIME"]
 
 
 def assert_shape(name: str, value, shape: tuple) -> np.ndarray:
@@ -52,74 +52,6 @@ def assert_close(name: str, got, want, *, atol: float = 0.0, rtol: float = 1e-6)
             f"{where} is {arr[i]:.6g}, expected {want[i]:.6g} "
             f"(difference {err[i]:.3g}, tolerance {np.broadcast_to(tol, err.shape)[i]:.3g})"
         )
-
-
-# The library's answers to what the assignments ask students to write, by module.
-_REFERENCE = {
-    "mcsensors.accelerometer": ("h_a", "calibrate", "tilt"),
-    "mcsensors.triaxial": ("fit_norm", "model_matrices"),
-    "mcsensors.static": ("static_intervals", "sliding_variance_norm"),
-    "mcsensors.camera": ("project", "intrinsic_matrix", "earth_to_camera", "camera_to_image",
-                         "image_to_pixels", "homography", "zhang_constraints",
-                         "intrinsics_from_homographies", "extrinsics_from_homography", "zhang",
-                         "calibrate_opencv", "calibrate_chessboard"),
-    "mcsensors.magnetometer": ("calibrate", "h_c", "heading", "tilt_compensate", "coverage",
-                               "sector_index", "sector_counts", "fit_ellipsoid_algebraic",
-                               "check_quality"),
-    "mcsensors.ultrasonic": ("speed_of_sound", "distance_from_echo", "tilt_error", "temperature_error",
-                             "height_from_range", "valid_readings", "recover_height"),
-    "mcsensors.barometer": ("altitude_from_pressure", "weather_height_error", "pressure_sensitivity",
-                            "estimate_bias", "fit_offset_drift"),
-    "mcsensors.laser": ("height_from_scan", "laser_distance", "scan_model_bias", "ray_heights",
-                        "robust_height"),
-    "mcsensors.gyroscope": ("quaternion_rk4_step", "integrate", "gravity_drift", "calibrate",
-                            "calibrate_imu"),
-    "mcsensors.noise": ("allan_deviation", "identify_noise"),
-    "mcsensors.thermal": ("fit", "compensate", "residual_bias", "window_mean", "warmed_up"),
-    "mcsensors.dorveaux": ("calibrate",),
-    "mcsensors.gnss": ("solve_position", "dop", "single_point_positions", "dgps_positions",
-                       "pseudorange_corrections"),
-}
-
-
-@contextlib.contextmanager
-def reference_disabled(namespace: dict | None = None):
-    """Inside this block the library's reference solutions raise instead of answering.
-
-    Used by hidden tests around a call of the student's function, so an answer
-    that only wraps :func:`mcsensors.accelerometer.calibrate` earns no points.
-    Pass ``globals()`` as ``namespace`` to also catch names imported with
-    ``from mcsensors.accelerometer import calibrate``.
-    """
-    saved = []
-
-    def _blocked(*args, **kwargs):
-        raise AssertionError(
-            "this answer calls the mcsensors reference implementation; "
-            "write the computation yourself (numpy and scipy are fine)"
-        )
-
-    try:
-        for modname, names in _REFERENCE.items():
-            try:
-                mod = importlib.import_module(modname)
-            except ImportError:  # a section not written yet
-                continue
-            for n in names:
-                saved.append((mod, n, getattr(mod, n)))
-                setattr(mod, n, _blocked)
-        originals = {id(f) for _, _, f in saved}
-        for key, value in list((namespace or {}).items()):
-            if id(value) in originals:
-                saved.append((namespace, key, value))
-                namespace[key] = _blocked
-        yield
-    finally:
-        for owner, n, f in reversed(saved):
-            if isinstance(owner, dict):
-                owner[n] = f
-            else:
-                setattr(owner, n, f)
 
 
 # ---- the student's side of out-of-process grading -----------------------------------------------
@@ -171,13 +103,14 @@ def seed(name: str, default: int) -> int:
 def encode(value, _budget=None):
     """Plain, JSON-able form of numbers, arrays, strings and (nested) tuples, lists and dicts.
 
-    Arrays go as dtype, shape and base64 bytes, so floats arrive bit for bit (NaN included).
+    Arrays go as dtype, shape and base64 bytes, so floats arrive bit for bit (NaN included); numbers
+    as numbers.
 
     Examples
     --------
     >>> import numpy as np
     >>> back = decode(encode({"K": np.eye(2), "n": 3, "ok": (True, "yes")}))
-    >>> back["K"].tolist(), int(back["n"]), back["ok"]
+    >>> back["K"].tolist(), back["n"], back["ok"]
     ([[1.0, 0.0], [0.0, 1.0]], 3, [True, 'yes'])
     """
     import base64
@@ -189,6 +122,10 @@ def encode(value, _budget=None):
             if budget[0] < 0:
                 raise ValueError("the result is too large to report")
         return value
+    if isinstance(value, (int, float)) or (isinstance(value, np.generic) and value.dtype.kind in "iuf"):
+        # numbers as JSON numbers: exact (floats go by their repr), and arriving as int or float
+        value = value.item() if isinstance(value, np.generic) else value
+        return value if isinstance(value, int) or np.isfinite(value) else {"__float__": repr(float(value))}
     if isinstance(value, dict):
         return {"__dict__": [[str(k), encode(v, budget)] for k, v in value.items()]}
     if isinstance(value, (list, tuple)):
@@ -230,6 +167,8 @@ def decode(value):
             return {str(k): decode(v) for k, v in body}
         if kind == "__type__":
             return _Unreportable(str(body))
+        if kind == "__float__" and body in ("nan", "inf", "-inf"):
+            return float(body)
     raise ValueError("not a value made by mcsensors.grading.encode")
 
 
@@ -253,6 +192,45 @@ def answer_checks(cell: str, namespace: dict) -> None:
         return
     results = []
     budget = [_MAX_RESULT_BYTES]
+    with _blocked(_grading_inputs().get("block", {}).get(cell, ()), namespace):
+        _evaluate(asks, namespace, results, budget)
+    from IPython.display import display
+
+    display({ANSWERS_MIME: {"cell": cell, "results": results}, "text/plain": f"(answers for {cell})"},
+            raw=True)
+
+
+@contextlib.contextmanager
+def _blocked(pairs, namespace):
+    """Library functions that the set-up needs (so the grader cannot remove them) but this check's
+    answers must not call: switched off by name while the answers are evaluated. Weaker than their
+    removal (a reference saved beforehand gets through; the grader's flags name such code)."""
+    saved = []
+
+    def _no(*args, **kwargs):
+        raise AssertionError("this answer calls the mcsensors reference implementation; "
+                             "write the computation yourself (numpy and scipy are fine)")
+
+    try:
+        for modname, name in pairs:
+            mod = importlib.import_module(f"mcsensors.{modname}")
+            f = getattr(mod, name)
+            saved.append((mod, name, f))
+            setattr(mod, name, _no)
+            for key, value in list(namespace.items()):
+                if value is f:
+                    saved.append((namespace, key, value))
+                    namespace[key] = _no
+        yield
+    finally:
+        for owner, n, f in reversed(saved):
+            if isinstance(owner, dict):
+                owner[n] = f
+            else:
+                setattr(owner, n, f)
+
+
+def _evaluate(asks, namespace, results, budget):
     for ask in asks:
         name = ask["name"]
         try:
@@ -270,7 +248,3 @@ def answer_checks(cell: str, namespace: dict) -> None:
             results.append({"ok": encode(out, budget)})
         except Exception as e:  # noqa: BLE001 (the grader turns it into the cell's verdict)
             results.append({"error": f"{type(e).__name__}: {str(e)[:300]}"})
-    from IPython.display import display
-
-    display({ANSWERS_MIME: {"cell": cell, "results": results}, "text/plain": f"(answers for {cell})"},
-            raw=True)

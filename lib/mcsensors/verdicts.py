@@ -232,10 +232,11 @@ class Plan:
     asks: dict
     forbidden: dict
     forbidden_cv2: tuple = ()
+    block: dict = field(default_factory=dict)
 
     def inputs(self) -> dict:
         """What the kernel gets (``MCSENSORS_GRADING_INPUTS``): seeds and questions, no expected value."""
-        return {"seeds": self.seeds, "asks": self.asks}
+        return {"seeds": self.seeds, "asks": self.asks, "block": self.block}
 
 
 def plan(assignment_dir, assignment: str, student: str, secret: bytes) -> Plan | None:
@@ -252,7 +253,8 @@ def plan(assignment_dir, assignment: str, student: str, secret: bytes) -> Plan |
         fn(c)
         asks[cell] = c.asks
     return Plan(assignment, student, checks, secret, seeds, asks, dict(getattr(mod, "FORBIDDEN", {})),
-                tuple(getattr(mod, "FORBIDDEN_CV2", ())))
+                tuple(getattr(mod, "FORBIDDEN_CV2", ())),
+                {cell: [list(pair) for pair in pairs] for cell, pairs in getattr(mod, "BLOCK_WHILE_CHECKING", {}).items()})
 
 
 def kernel_startup(p: Plan | None) -> str:

@@ -20,14 +20,3 @@ def test_assert_shape_messages():
         grading.assert_shape("b_a", "abc", (3,))
 
 
-def test_reference_disabled_blocks_module_and_imported_names():
-    ns = {"calibrate": accelerometer.calibrate, "other": len}
-    with grading.reference_disabled(ns):
-        with pytest.raises(AssertionError, match="reference implementation"):
-            accelerometer.h_a([1, 1, 1, 0, 0, 0], np.zeros((1, 3)), model="diagonal")
-        with pytest.raises(AssertionError, match="reference implementation"):
-            ns["calibrate"](np.zeros((10, 3)))
-        assert ns["other"] is len
-    # restored afterwards
-    assert ns["calibrate"] is accelerometer.calibrate
-    assert accelerometer.h_a([1, 1, 1, 0, 0, 0], [0.0, 0.0, 1.0], model="diagonal")[2] == 1.0
