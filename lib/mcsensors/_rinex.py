@@ -1,6 +1,6 @@
-"""Reading RINEX 2 GPS observation and navigation files (helpers of :mod:`mcsensors.gnss`).
+"""Reading RINEX observation and navigation files and SP3 orbits (helpers of :mod:`mcsensors.gnss`).
 
-Navigation files are read with georinex. Observation files are read here, by a
+RINEX 2 navigation files are read with georinex. Observation files are read here, by a
 small reader of the RINEX 2.10/2.11 format, for one reason: georinex 1.16.2
 converts the epoch time tag through a binary float and truncates some of them
 by a millisecond (``29.9990000`` s becomes 29.998 s). The time tag is the
@@ -13,22 +13,80 @@ differ.
 Times are GPS time: the GPS week and seconds of that week (``tow``). GPS time
 has no leap seconds, and RINEX 2 observation files from GPS receivers carry GPS
 time unless the header says otherwise.
+
+RINEX 3.0x and 4.0x files (mixed constellations: GPS ``G``, BeiDou ``C``,
+Galileo ``E``, GLONASS ``R``, …) are read here too, observation and navigation,
+plain, gzip (``.gz``), zip (one member), Unix-compressed (``.Z``) or
+Hatanaka-compressed (``.crx``, through the maintained ``hatanaka`` package). georinex
+reads the same files but takes about 15 s for one hour of TLSE observations and
+40 s for the day's mixed navigation file (this reader: well under a second),
+and it keeps one record per satellite and epoch, dropping the second Galileo
+message (F/NAV) of an epoch. Times of navigation records are converted to GPS
+time: BeiDou time (BDT) is GPS time − 14 s, BDT week = GPS week − 1356; Galileo
+system time is aligned with GPS time (to a few ns). ``tests/lib/test_gnss.py``
+checks every value against georinex.
 """
 
 from __future__ import annotations
 
 import datetime as _dt
+import gzip
+import io
 import warnings
+import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-__all__ = ["RinexObservations", "BroadcastEphemerides", "read_obs", "read_nav", "gps_week_tow",
-           "SECONDS_PER_WEEK"]
+__all__ = ["RinexObservations", "BroadcastEphemerides", "PreciseOrbits", "read_obs", "read_nav", "read_sp3",
+           "gps_week_tow", "read_text", "SECONDS_PER_WEEK", "BDT_MINUS_GPST", "BDT_WEEK_OFFSET"]
 
 SECONDS_PER_WEEK = 604800.0
 _GPS_EPOCH = _dt.date(1980, 1, 6)
+#: BeiDou time minus GPS time (s): BDT started on 2006-01-01 00:00:00 UTC, 14 leap seconds after GPS time.
+BDT_MINUS_GPST = -14.0
+#: GPS week number of BDT week 0.
+BDT_WEEK_OFFSET = 1356
+#: Systems whose RINEX 3 navigation records are Keplerian ephemerides read here.
+_KEPLER_SYSTEMS = ("G", "C", "E")
+
+
+def read_text(path) -> str:
+    """The text of a file, uncompressing ``.gz``, ``.zip`` (one member), ``.Z`` and Hatanaka ``.crx``/``.??d``.
+
+    Examples
+    --------
+    >>> from mcsensors import datasets
+    >>> read_text(datasets.load_tlse_2022().obs)[:20].strip()
+    '3.05'
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"{path} does not exist")
+    raw = path.read_bytes()
+    name = path.name.lower()
+    if raw[:2] == b"\x1f\x8b":
+        raw = gzip.decompress(raw)
+    elif raw[:4] == b"PK\x03\x04":
+        with zipfile.ZipFile(io.BytesIO(raw)) as z:
+            members = [m for m in z.namelist() if not m.endswith("/")]
+            if len(members) != 1:
+                raise ValueError(f"{path} holds {len(members)} files; unzip it and pass the RINEX file")
+            raw = z.read(members[0])
+            name = members[0].lower()
+    elif raw[:2] == b"\x1f\x9d":
+        import ncompress
+
+        raw = ncompress.decompress(raw)
+    for suffix in (".gz", ".z", ".zip"):
+        name = name.removesuffix(suffix)
+    if raw.lstrip()[:20].startswith(b"1.0") and b"CRINEX" in raw[:80] or name.endswith(".crx") \
+            or (len(name) > 3 and name[-1] == "d" and name[-4] == "." and name[-3:-1].isdigit()):
+        import hatanaka
+
+        raw = hatanaka.decompress(raw)
+    return raw.decode("ascii", errors="replace")
 
 
 def gps_week_tow(year: int, month: int, day: int, hour: int, minute: int, second_ns: int):
@@ -59,7 +117,7 @@ def _year4(yy: int) -> int:
 
 @dataclass
 class RinexObservations:
-    """The content of a RINEX 2 observation file, GPS satellites only.
+    """The content of a RINEX observation file: GPS only for RINEX 2, every system for RINEX 3 and 4.
 
     Attributes
     ----------
@@ -71,7 +129,7 @@ class RinexObservations:
     obs_types : tuple of str
         Observables in file order (``"L1", "C1", "L2", "P2"``, …).
     prns : ndarray of int, shape (S,)
-        GPS satellite numbers seen in the file, sorted.
+        Satellite numbers within their system (GPS only in RINEX 2: sorted PRNs).
     week : int
         GPS week of the first epoch.
     tow : ndarray, shape (M,)
@@ -83,6 +141,16 @@ class RinexObservations:
         The epoch lines' seconds field exactly as written, for checking.
     interval : float or None
         INTERVAL from the header (s).
+    sats : ndarray of str, shape (S,)
+        Satellite identifiers ``"G01"``, ``"C05"``, ``"E11"``, …, sorted (system, then number).
+    systems : ndarray of str, shape (S,)
+        The system letter of each satellite (``G`` GPS, ``C`` BeiDou, ``E`` Galileo, ``R`` GLONASS, …).
+    obs_types_by_system : dict of str to tuple of str
+        The header's observation codes per system (RINEX 3: ``{"G": ("C1C", "L1C", …), …}``).
+    version : str
+        RINEX version of the file.
+    antenna_delta_hen : ndarray, shape (3,)
+        ANTENNA: DELTA H/E/N (m): the antenna reference point above the marker.
     """
 
     path: Path
@@ -95,6 +163,21 @@ class RinexObservations:
     data: dict
     time_tags: list = field(repr=False)
     interval: float | None = None
+    sats: np.ndarray = None
+    systems: np.ndarray = None
+    obs_types_by_system: dict = None
+    version: str = "2"
+    antenna_delta_hen: np.ndarray = None
+
+    def __post_init__(self):
+        if self.sats is None:
+            self.sats = np.array([f"G{p:02d}" for p in self.prns])
+        if self.systems is None:
+            self.systems = np.array([s[0] for s in self.sats])
+        if self.obs_types_by_system is None:
+            self.obs_types_by_system = {"G": tuple(self.obs_types)}
+        if self.antenna_delta_hen is None:
+            self.antenna_delta_hen = np.zeros(3)
 
     def __getitem__(self, obs_type: str) -> np.ndarray:
         try:
@@ -111,7 +194,7 @@ class RinexObservations:
 
 
 def read_obs(path) -> RinexObservations:
-    """Read a RINEX 2 observation file (GPS only), keeping epoch time tags exact.
+    """Read a RINEX observation file (2.10/2.11: GPS; 3.0x/4.0x: all systems), keeping time tags exact.
 
     Raises
     ------
@@ -130,15 +213,20 @@ def read_obs(path) -> RinexObservations:
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"RINEX observation file {path} does not exist")
-    lines = path.read_text(errors="replace").splitlines()
+    lines = read_text(path).splitlines()
     if not lines or "RINEX VERSION" not in lines[0]:
         raise ValueError(f"{path} is not a RINEX file (its first line has no 'RINEX VERSION / TYPE')")
     version = lines[0][:9].strip()
     kind = lines[0][20:21]
-    if not version.startswith("2") or kind != "O":
-        raise ValueError(f"{path} is RINEX {version} type {kind!r}; this reader takes RINEX 2 observation "
-                         "files (type 'O'). Convert others with teqc or RTKLIB's convbin.")
+    if kind != "O":
+        raise ValueError(f"{path} is RINEX {version} type {kind!r}, not an observation file (type 'O')")
+    if version[:1] in ("3", "4"):
+        return _read_obs3(path, lines, version)
+    if not version.startswith("2"):
+        raise ValueError(f"{path} is RINEX {version}; this reader takes RINEX 2.10/2.11, 3.0x and 4.0x "
+                         "observation files. Convert others with RTKLIB's convbin or gfzrnx.")
     marker, approx, types, interval, system, n_types = path.stem, np.full(3, np.nan), [], None, "G", -1
+    delta = np.zeros(3)
     i = 0
     for i, line in enumerate(lines):
         label = line[60:].strip()
@@ -157,6 +245,8 @@ def read_obs(path) -> RinexObservations:
                       if line[10 + 6 * k:12 + 6 * k].strip()]
         elif label == "INTERVAL":
             interval = float(line[:10])
+        elif label == "ANTENNA: DELTA H/E/N":
+            delta = np.array([float(line[k:k + 14]) for k in (0, 14, 28)])
     else:
         raise ValueError(f"{path}: no END OF HEADER line")
     if not types or len(types) != n_types:
@@ -222,7 +312,103 @@ def read_obs(path) -> RinexObservations:
     data = {t: cube[:, :, k].copy() for k, t in enumerate(types)}
     return RinexObservations(path=path, marker=marker, approx_position=approx, obs_types=tuple(types),
                              prns=prns, week=int(week0), tow=tow_arr, data=data, time_tags=tags,
-                             interval=interval)
+                             interval=interval, version=version, antenna_delta_hen=delta)
+
+
+def _read_obs3(path: Path, lines: list, version: str) -> RinexObservations:
+    """RINEX 3.0x / 4.0x observation file, every system (the epoch lines start with ``>``)."""
+    marker, approx, interval, delta = path.name.split(".")[0][:4], np.full(3, np.nan), None, np.zeros(3)
+    types: dict[str, list] = {}
+    counts: dict[str, int] = {}
+    time_system = "GPS"
+    current = None
+    i = 0
+    for i, line in enumerate(lines):
+        label = line[60:].strip()
+        if label == "END OF HEADER":
+            break
+        if label == "MARKER NAME":
+            marker = line[:60].strip() or marker
+        elif label == "APPROX POSITION XYZ":
+            approx = np.array([float(line[k:k + 14]) for k in (0, 14, 28)])
+        elif label == "ANTENNA: DELTA H/E/N":
+            delta = np.array([float(line[k:k + 14]) for k in (0, 14, 28)])
+        elif label == "SYS / # / OBS TYPES":
+            if line[0] != " ":
+                current = line[0]
+                counts[current] = int(line[3:6])
+                types[current] = []
+            if current is None:
+                raise ValueError(f"{path}: a SYS / # / OBS TYPES continuation line without a system")
+            types[current] += line[7:58].split()
+        elif label == "INTERVAL":
+            interval = float(line[:10])
+        elif label == "TIME OF FIRST OBS":
+            time_system = line[48:51].strip() or time_system
+    else:
+        raise ValueError(f"{path}: no END OF HEADER line")
+    for sysc, codes in types.items():
+        if len(codes) != counts[sysc]:
+            raise ValueError(f"{path}: system {sysc} announces {counts[sysc]} observation types and lists "
+                             f"{len(codes)}")
+    if not types:
+        raise ValueError(f"{path}: the header has no SYS / # / OBS TYPES lines")
+    if time_system not in ("GPS", ""):
+        raise ValueError(f"{path} is in time system {time_system!r}; only GPS time (GPS) is supported")
+    all_codes = list(dict.fromkeys(c for codes in types.values() for c in codes))
+    slot = {sysc: [all_codes.index(c) for c in codes] for sysc, codes in types.items()}
+    epochs, tags, rows = [], [], []
+    i += 1
+    n = len(lines)
+    while i < n:
+        line = lines[i]
+        if not line.startswith(">"):
+            i += 1
+            continue
+        flag = int(line[31:32] or 0)
+        count = int(line[32:35])
+        if flag > 1:
+            # 2-5: `count` header-type lines follow; 6: cycle-slip records, one line per satellite.
+            i += 1 + count
+            continue
+        yy, mo, dd, hh, mi = int(line[2:6]), int(line[7:9]), int(line[10:12]), int(line[13:15]), int(line[16:18])
+        sec = line[18:29]
+        week, tow = gps_week_tow(yy, mo, dd, hh, mi, _seconds_ns(sec))
+        tags.append(sec.strip())
+        values = {}
+        for rec in lines[i + 1:i + 1 + count]:
+            sat = rec[:3].replace(" ", "0")
+            sl = slot.get(sat[0])
+            if sl is None:
+                continue
+            vals = np.full(len(all_codes), np.nan)
+            for k, j in enumerate(sl):
+                f = rec[3 + 16 * k:3 + 16 * k + 14]
+                if f.strip():
+                    vals[j] = float(f)
+            values[sat] = vals
+        i += 1 + count
+        epochs.append((week, tow))
+        rows.append(values)
+    if not epochs:
+        raise ValueError(f"{path} holds no observation epochs")
+    sats = np.array(sorted({s for r in rows for s in r}), dtype="<U3")
+    if sats.size == 0:
+        raise ValueError(f"{path} holds no observations")
+    col = {p: j for j, p in enumerate(sats)}
+    week0 = epochs[0][0]
+    tow_arr = np.array([t + (w - week0) * SECONDS_PER_WEEK for w, t in epochs])
+    cube = np.full((len(rows), len(sats), len(all_codes)), np.nan)
+    for m, r in enumerate(rows):
+        for p, vals in r.items():
+            cube[m, col[p]] = vals
+    data = {t: cube[:, :, k].copy() for k, t in enumerate(all_codes)}
+    return RinexObservations(path=path, marker=marker, approx_position=approx, obs_types=tuple(all_codes),
+                             prns=np.array([int(s[1:]) for s in sats]), week=int(week0), tow=tow_arr, data=data,
+                             time_tags=tags, interval=interval, sats=sats,
+                             systems=np.array([s[0] for s in sats]),
+                             obs_types_by_system={k: tuple(v) for k, v in types.items()}, version=version,
+                             antenna_delta_hen=delta)
 
 
 # ---- navigation -----------------------------------------------------------------------------
@@ -235,13 +421,23 @@ _EPH_FIELDS = ("SVclockBias", "SVclockDrift", "SVclockDriftRate", "IODE", "Crs",
 
 @dataclass
 class BroadcastEphemerides:
-    """GPS broadcast ephemerides of a RINEX 2 navigation file, one entry per record.
+    """Broadcast ephemerides of a navigation file, one entry per record (GPS, BeiDou, Galileo).
 
-    ``prn`` ``(K,)``; ``toc``, ``toe`` seconds of GPS week ``week`` (continued
-    past 604800 if needed); the rest are arrays ``(K,)`` named as in IS-GPS-200
+    ``prn`` ``(K,)``; ``toc``, ``toe`` seconds of GPS week ``week`` in GPS time
+    (continued past 604800 if needed; BeiDou's converted from BDT, +14 s);
+    ``toe_sow`` the record's own toe (seconds of the system's week, BDT for BeiDou);
+    the rest are arrays ``(K,)`` named as in IS-GPS-200
     (``af0 af1 af2 crs dn m0 cuc e cus sqrt_a cic omega0 cis i0 crc omega
     omega_dot idot tgd health iode sv_accuracy``, SI units and radians).
-    ``alpha``, ``beta``: the Klobuchar coefficients of the header (NaN if absent).
+    ``alpha``, ``beta``: the GPS Klobuchar coefficients of the header (NaN if absent).
+
+    Multi-system files add: ``sat`` ``(K,)`` identifiers (``"C05"``), ``system``
+    ``(K,)`` letters; ``tgd`` is GPS ``T_GD``, BeiDou ``T_GD1`` (B1I) or Galileo
+    ``BGD(E1, E5a)``, ``tgd2`` BeiDou ``T_GD2`` (B2I) or Galileo ``BGD(E1, E5b)``;
+    ``data_source`` Galileo's data-source bits (1: I/NAV E1-B, 2: F/NAV, 4: I/NAV E5b);
+    ``bds_alpha``, ``bds_beta`` BeiDou's Klobuchar-type coefficients (BDSA/BDSB, the first set
+    of the header; ``bds_iono_hourly`` (24, 8) all sets by hour of the day, NaN where absent);
+    ``gal_ai`` Galileo's NeQuick ``a_i0, a_i1, a_i2``.
     """
 
     path: Path
@@ -274,6 +470,25 @@ class BroadcastEphemerides:
     sv_accuracy: np.ndarray
     alpha: np.ndarray
     beta: np.ndarray
+    sat: np.ndarray = None
+    system: np.ndarray = None
+    tgd2: np.ndarray = None
+    data_source: np.ndarray = None
+    bds_alpha: np.ndarray = field(default_factory=lambda: np.full(4, np.nan))
+    bds_beta: np.ndarray = field(default_factory=lambda: np.full(4, np.nan))
+    bds_iono_hourly: np.ndarray = field(default_factory=lambda: np.full((24, 8), np.nan))
+    gal_ai: np.ndarray = field(default_factory=lambda: np.full(3, np.nan))
+    version: str = "2"
+
+    def __post_init__(self):
+        if self.sat is None:
+            self.sat = np.array([f"G{p:02d}" for p in self.prn], dtype="<U3")
+        if self.system is None:
+            self.system = np.array([s[0] for s in self.sat], dtype="<U1")
+        if self.tgd2 is None:
+            self.tgd2 = np.full(len(self.prn), np.nan)
+        if self.data_source is None:
+            self.data_source = np.zeros(len(self.prn), dtype=int)
 
     def __len__(self) -> int:
         return len(self.prn)
@@ -285,12 +500,15 @@ class BroadcastEphemerides:
 
 
 def read_nav(path) -> BroadcastEphemerides:
-    """Read a RINEX 2 GPS navigation file with georinex.
+    """Read a navigation file: RINEX 2 GPS (with georinex) or RINEX 3/4 mixed (GPS, BeiDou, Galileo; own reader).
+
+    GLONASS, SBAS, QZSS and NavIC records of mixed files are skipped (GLONASS
+    broadcasts a state vector, not Keplerian elements).
 
     Raises
     ------
     ValueError
-        If georinex cannot read it or it holds no GPS ephemeris.
+        If it cannot be read or it holds no GPS (RINEX 2) or no GPS/BeiDou/Galileo ephemeris.
 
     Examples
     --------
@@ -304,7 +522,13 @@ def read_nav(path) -> BroadcastEphemerides:
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"RINEX navigation file {path} does not exist")
-    head = path.read_text(errors="replace")[:81]
+    text = read_text(path)
+    head = text[:81]
+    if "RINEX VERSION" in head and head[:9].strip()[:1] in ("3", "4"):
+        if head[20:21] != "N":
+            raise ValueError(f"{path} is RINEX {head[:9].strip()} type {head[20:21]!r}, not a navigation file "
+                             "(type 'N')")
+        return _read_nav3(path, text)
     if "RINEX VERSION" not in head or not head[:9].strip().startswith("2") or head[20:21] not in ("N", "G"):
         raise ValueError(f"{path} is not a RINEX 2 GPS navigation file (type 'N' in the first line)")
     if head[20:21] == "G":
@@ -350,3 +574,200 @@ def read_nav(path) -> BroadcastEphemerides:
         sqrt_a=g["sqrtA"], cic=g["Cic"], omega0=g["Omega0"], cis=g["Cis"], i0=g["Io"], crc=g["Crc"],
         omega=g["omega"], omega_dot=g["OmegaDot"], idot=g["IDOT"], tgd=g["TGD"], health=g["health"],
         sv_accuracy=g["SVacc"], alpha=iono[:4].copy(), beta=iono[4:].copy())
+
+
+def _f(text: str) -> float:
+    text = text.strip()
+    return float(text.replace("D", "E").replace("d", "e")) if text else np.nan
+
+
+_HOURS = "ABCDEFGHIJKLMNOPQRSTUVWX"
+
+
+def _read_nav3(path: Path, text: str) -> BroadcastEphemerides:
+    """RINEX 3.0x / 4.0x navigation file: the Keplerian records of GPS, BeiDou and Galileo."""
+    lines = text.splitlines()
+    version = lines[0][:9].strip()
+    alpha = beta = np.full(4, np.nan)
+    bds_hourly = np.full((24, 8), np.nan)
+    bds_first = None
+    gal_ai = np.full(3, np.nan)
+    i = 0
+    for i, line in enumerate(lines):
+        label = line[60:].strip()
+        if label == "END OF HEADER":
+            break
+        if label == "IONOSPHERIC CORR":
+            kind = line[:4]
+            vals = np.array([_f(line[5 + 12 * k:17 + 12 * k]) for k in range(4)])
+            mark = line[54:55]
+            if kind == "GPSA":
+                alpha = vals
+            elif kind == "GPSB":
+                beta = vals
+            elif kind == "GAL ":
+                gal_ai = vals[:3]
+            elif kind in ("BDSA", "BDSB"):
+                h = _HOURS.find(mark) if mark.strip() else 0
+                off = 0 if kind == "BDSA" else 4
+                if h >= 0:
+                    bds_hourly[h, off:off + 4] = vals
+                if bds_first is None:
+                    bds_first = np.full(8, np.nan)
+                if np.isnan(bds_first[off]):
+                    bds_first[off:off + 4] = vals
+    else:
+        raise ValueError(f"{path}: no END OF HEADER line")
+    recs = []          # (sat, calendar tuple, 29 values)
+    n = len(lines)
+    i += 1
+    v4 = version.startswith("4")
+    while i < n:
+        line = lines[i]
+        if v4:
+            if not line.startswith(">"):
+                i += 1
+                continue
+            parts = line[1:].split()
+            j = i + 1
+            while j < n and not lines[j].startswith(">"):
+                j += 1
+            if parts[:1] == ["EPH"] and len(parts) >= 3 and parts[1][0] in _KEPLER_SYSTEMS \
+                    and parts[2] in ("LNAV", "D1", "D2", "INAV", "FNAV"):
+                recs.append(_nav_record(lines[i + 1:j]))
+            elif parts[:1] == ["ION"] and len(parts) >= 3 and parts[2] in ("LNAV", "D1", "D2"):
+                body = " ".join(ln[23:] if k == 0 else ln for k, ln in enumerate(lines[i + 1:j]))
+                vals = np.array([_f(v) for v in body.replace("D", "E").split()][:8])
+                if vals.size == 8 and parts[1][0] == "G" and np.isnan(alpha).all():
+                    alpha, beta = vals[:4], vals[4:]
+                elif vals.size == 8 and parts[1][0] == "C" and bds_first is None:
+                    bds_first = vals
+            i = j
+            continue
+        if line[:1].strip() and line[:1] != " ":
+            j = i + 1
+            while j < n and lines[j][:1] == " ":
+                j += 1
+            if line[0] in _KEPLER_SYSTEMS:
+                recs.append(_nav_record(lines[i:j]))
+            i = j
+        else:
+            i += 1
+    recs = [r for r in recs if r is not None]
+    if not recs:
+        raise ValueError(f"{path} holds no GPS, BeiDou or Galileo ephemeris")
+    sat = np.array([r[0] for r in recs], dtype="<U3")
+    system = np.array([s_[0] for s_ in sat], dtype="<U1")
+    v = np.array([r[2] for r in recs])
+    # the record's epoch (toc) in its system's time, as GPS time
+    gps_wt = [gps_week_tow(*r[1][:5], r[1][5] * 10**9) for r in recs]
+    bds = system == "C"
+    week_sys = v[:, 21].astype(int)
+    week_gps = np.where(bds, week_sys + BDT_WEEK_OFFSET, week_sys)
+    week0 = int(min(w for w, _ in gps_wt))
+    toc = np.array([t + (w - week0) * SECONDS_PER_WEEK for w, t in gps_wt]) - np.where(bds, BDT_MINUS_GPST, 0.0)
+    toe = v[:, 11] + (week_gps - week0) * SECONDS_PER_WEEK - np.where(bds, BDT_MINUS_GPST, 0.0)
+    toe = np.where(toe - toc > SECONDS_PER_WEEK / 2, toe - SECONDS_PER_WEEK, toe)
+    toe = np.where(toc - toe > SECONDS_PER_WEEK / 2, toe + SECONDS_PER_WEEK, toe)
+    prn = np.array([int(s_[1:]) for s_ in sat])
+    order = np.lexsort((toe, prn, system))
+    v, sat, system, prn, toc, toe = v[order], sat[order], system[order], prn[order], toc[order], toe[order]
+    src = np.where(system == "E", np.nan_to_num(v[:, 20]), 0).astype(int)
+    if bds_first is None:
+        bds_first = np.full(8, np.nan)
+    return BroadcastEphemerides(
+        path=path, prn=prn, week=week0, toc=toc, toe=toe, toe_sow=v[:, 11],
+        af0=v[:, 0], af1=v[:, 1], af2=v[:, 2], iode=v[:, 3], crs=v[:, 4], dn=v[:, 5], m0=v[:, 6],
+        cuc=v[:, 7], e=v[:, 8], cus=v[:, 9], sqrt_a=v[:, 10], cic=v[:, 12], omega0=v[:, 13], cis=v[:, 14],
+        i0=v[:, 15], crc=v[:, 16], omega=v[:, 17], omega_dot=v[:, 18], idot=v[:, 19],
+        tgd=v[:, 25], health=np.nan_to_num(v[:, 24], nan=1.0), sv_accuracy=v[:, 23],
+        alpha=np.asarray(alpha, float), beta=np.asarray(beta, float), sat=sat, system=system,
+        tgd2=np.where(system == "G", np.nan, v[:, 26]), data_source=src, bds_alpha=bds_first[:4].copy(),
+        bds_beta=bds_first[4:].copy(), bds_iono_hourly=bds_hourly, gal_ai=gal_ai, version=version)
+
+
+def _nav_record(block: list):
+    """One Keplerian record (8 lines): satellite, calendar epoch, the 29 orbit and clock values."""
+    if len(block) < 8:
+        return None
+    head = block[0]
+    sat = head[:3].replace(" ", "0")
+    try:
+        cal = (int(head[4:8]), int(head[9:11]), int(head[12:14]), int(head[15:17]), int(head[18:20]),
+               int(head[21:23]))
+    except ValueError:
+        return None
+    vals = [_f(head[23 + 19 * k:42 + 19 * k]) for k in range(3)]
+    for ln in block[1:8]:
+        vals += [_f(ln[4 + 19 * k:23 + 19 * k]) for k in range(4)]
+    return sat, cal, vals
+
+
+# ---- precise orbits (SP3) -------------------------------------------------------------------
+
+@dataclass
+class PreciseOrbits:
+    """Precise satellite positions and clocks of an SP3 file (IGS final orbits and the like).
+
+    ``sats`` (S,) identifiers; ``week`` and ``tow`` (M,) GPS time of the epochs; ``positions``
+    (M, S, 3) ECEF (m, the satellites' centres of mass in the IGS frame); ``clocks`` (M, S)
+    satellite clock offsets (s), NaN where the file has none (999999.999999) or no position.
+    """
+
+    path: Path
+    sats: np.ndarray
+    week: int
+    tow: np.ndarray
+    positions: np.ndarray
+    clocks: np.ndarray
+    time_system: str = "GPS"
+
+
+def read_sp3(path) -> PreciseOrbits:
+    """Read an SP3-c or SP3-d file (positions in km and clocks in µs in the file; metres and seconds here).
+
+    Examples
+    --------
+    >>> from mcsensors import datasets
+    >>> sp3 = read_sp3(datasets.load_tlse_2022().sp3)
+    >>> sp3.positions.shape, sp3.tow[:2].tolist(), str(sp3.sats[0])
+    ((96, 32, 3), [518400.0, 519300.0], 'G01')
+    """
+    path = Path(path)
+    lines = read_text(path).splitlines()
+    if not lines or not lines[0].startswith("#") or lines[0][1:2] not in "abcd":
+        raise ValueError(f"{path} is not an SP3 file (its first line must start with '#a'…'#d')")
+    time_system = "GPS"
+    for ln in lines[:40]:
+        if ln.startswith("%c") and ln[9:12].strip():
+            time_system = ln[9:12].strip()
+            break
+    if time_system not in ("GPS", "ccc"):
+        raise ValueError(f"{path}: time system {time_system!r}; only GPS time is supported")
+    epochs, rows = [], []
+    for ln in lines:
+        if ln.startswith("*"):
+            yy, mo, dd, hh, mi = (int(ln[k:k + w]) for k, w in ((3, 4), (8, 2), (11, 2), (14, 2), (17, 2)))
+            epochs.append(gps_week_tow(yy, mo, dd, hh, mi, _seconds_ns(ln[20:31])))
+            rows.append({})
+        elif ln.startswith("P") and rows:
+            sat = ln[1:4].replace(" ", "0")
+            vals = [float(ln[4 + 14 * k:18 + 14 * k]) for k in range(4)]
+            rows[-1][sat] = vals
+    if not epochs:
+        raise ValueError(f"{path} holds no epochs ('*' lines)")
+    sats = np.array(sorted({s for r in rows for s in r}), dtype="<U3")
+    week0 = epochs[0][0]
+    tow = np.array([t + (w - week0) * SECONDS_PER_WEEK for w, t in epochs])
+    col = {s: j for j, s in enumerate(sats)}
+    cube = np.full((len(rows), len(sats), 4), np.nan)
+    for m, r in enumerate(rows):
+        for s_, v in r.items():
+            cube[m, col[s_]] = v
+    pos = cube[..., :3] * 1e3
+    bad_pos = (np.abs(cube[..., :3]) < 1e-9).all(axis=-1)
+    pos[bad_pos] = np.nan
+    clk = np.where(np.abs(cube[..., 3]) >= 999999.0, np.nan, cube[..., 3] * 1e-6)
+    clk[bad_pos] = np.nan
+    return PreciseOrbits(path=path, sats=sats, week=int(week0), tow=tow, positions=pos, clocks=clk,
+                         time_system="GPS")

@@ -217,7 +217,80 @@ def load_geonet_2005() -> GnssDataset:
     return GnssDataset(stations=stations, obs=obs, nav=nav, reference_positions=ref, source=folder, rtklib=rtklib)
 
 
-__all__ += ["GnssDataset", "RtklibSolution", "load_geonet_2005"]
+@dataclass
+class MultiGnssDataset:
+    """One IGS station's RINEX 3 hour with the day's mixed navigation file and the IGS final orbits.
+
+    ``obs``, ``nav``, ``sp3``: paths; ``header_position``: APPROX POSITION XYZ (ECEF, m) of
+    the marker, approximate (it may differ from the IGS solution by a metre or two; no
+    SINEX solution ships with the data); ``reference_position``: the same, the reference
+    the course and RTKLIB's figures are compared with; ``antenna_delta_h``: the antenna
+    reference point's height above the marker (m); ``arp_position``: the header position
+    raised by it along the local up (where a code fix would be, were the header exact);
+    ``rtklib[systems]``: RTKLIB's ``rnx2rtkp`` fixes for ``"G"``, ``"C"``, ``"GC"``, ``"GE"``, ``"GEC"``.
+    """
+
+    station: str
+    obs: Path
+    nav: Path
+    sp3: Path
+    header_position: np.ndarray
+    antenna_delta_h: float
+    reference_position: np.ndarray
+    arp_position: np.ndarray
+    source: Path
+    rtklib: dict
+
+
+def load_tlse_2022() -> MultiGnssDataset:
+    """IGS station TLSE (Toulouse), 2022-01-01 00:00–00:59:30 GPST, 30 s: GPS, BeiDou, Galileo, GLONASS.
+
+    RINEX 3.05 mixed observations (gzip), the day's RINEX 3.05 mixed broadcast
+    navigation file (zip) and IGS final GPS orbits and clocks (SP3-c, 15 min);
+    see ``data/gnss/tlse_2022_multignss/SOURCE.md``. Read them with
+    :func:`mcsensors.gnss.read_rinex_obs`, :func:`mcsensors.gnss.read_rinex_nav` and
+    :func:`mcsensors.gnss.read_sp3`.
+
+    Examples
+    --------
+    >>> ds = load_tlse_2022()
+    >>> ds.station, ds.obs.name, ds.header_position.round(1).tolist()
+    ('TLSE', 'TLSE00FRA_R_20220010000_01H_30S_MO.rnx.gz', [4627853.3, 119640.2, 4372995.2])
+    >>> sorted(ds.rtklib)
+    ['C', 'G', 'GC', 'GE', 'GEC']
+    """
+    folder = path("gnss", "tlse_2022_multignss")
+    obs = folder / "TLSE00FRA_R_20220010000_01H_30S_MO.rnx.gz"
+    nav = folder / "BRDC00IGS_R_20220010000_01D_MN.zip"
+    sp3 = folder / "igs21906.sp3"
+    for p in (obs, nav, sp3):
+        if not p.is_file():
+            raise FileNotFoundError(f"{p} is missing from the course data; see {folder / 'SOURCE.md'}")
+    head = {"APPROX POSITION XYZ": None, "ANTENNA: DELTA H/E/N": None}
+    import gzip
+
+    with gzip.open(obs, "rt") as f:
+        for line in f:
+            label = line[60:].strip()
+            if label in head:
+                head[label] = np.array([float(line[k:k + 14]) for k in (0, 14, 28)])
+            if label == "END OF HEADER":
+                break
+    xyz = head["APPROX POSITION XYZ"]
+    dh = float(head["ANTENNA: DELTA H/E/N"][0])
+    lat, lon = np.arctan2(xyz[2], np.hypot(xyz[0], xyz[1]) * (1 - 0.00669437999014)), np.arctan2(xyz[1], xyz[0])
+    up = np.array([np.cos(lat) * np.cos(lon), np.cos(lat) * np.sin(lon), np.sin(lat)])
+    ref = xyz.copy()
+    rtk_dir = folder / "rtklib"
+    rtklib = {}
+    if rtk_dir.is_dir():
+        for p in sorted(rtk_dir.glob("tlse_*.pos")):
+            rtklib[p.stem.removeprefix("tlse_")] = _read_rtklib_pos(p, ref)
+    return MultiGnssDataset(station="TLSE", obs=obs, nav=nav, sp3=sp3, header_position=xyz, antenna_delta_h=dh,
+                            reference_position=ref, arp_position=xyz + dh * up, source=folder, rtklib=rtklib)
+
+
+__all__ += ["GnssDataset", "RtklibSolution", "load_geonet_2005", "MultiGnssDataset", "load_tlse_2022"]
 
 
 # ---- camera (section 8) --------------------------------------------------------------------

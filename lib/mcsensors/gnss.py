@@ -44,11 +44,14 @@ import numpy as np
 
 from . import noise
 from ._rinex import (
+    BDT_MINUS_GPST,
     SECONDS_PER_WEEK,
     BroadcastEphemerides,
+    PreciseOrbits,
     RinexObservations,
     read_nav as _read_nav,
     read_obs as _read_obs,
+    read_sp3 as _read_sp3,
 )
 
 __all__ = [
@@ -59,7 +62,9 @@ __all__ = [
     "sagnac_rotation", "pseudorange", "DOP", "dop", "PositionFix", "solve_position", "elevation_weights",
     "satellites_from_sky", "random_constellation",
     "read_rinex_obs", "read_rinex_nav", "RinexObservations", "BroadcastEphemerides",
-    "satellite_position_clock", "klobuchar", "saastamoinen",
+    "satellite_position_clock", "klobuchar", "klobuchar_bds", "saastamoinen", "is_bds_geo",
+    "read_sp3", "PreciseOrbits", "broadcast_orbit_errors", "OrbitErrors", "FREQUENCIES", "DEFAULT_CODES",
+    "SYSTEM_NAMES", "BDT_MINUS_GPST",
     "PositionSolutions", "EpochData", "prepare_epochs", "single_point_positions",
     "PseudorangeCorrections", "pseudorange_corrections", "dgps_positions",
     "GpsGrade", "GRADES", "Measurement", "measure",
@@ -364,17 +369,31 @@ class DOP:
         return "GDOP {:.2f}  PDOP {:.2f}  HDOP {:.2f}  VDOP {:.2f}  TDOP {:.2f}".format(*a)
 
 
-def _dop_from_unit(u_enu: np.ndarray, w=None) -> tuple[DOP, np.ndarray]:
-    """DOP from ENU unit vectors ``(..., N, 3)`` (rows with w == 0 ignored); also cond(H^T H)."""
+def _dop_from_unit(u_enu: np.ndarray, w=None, isb=None) -> tuple[DOP, np.ndarray]:
+    """DOP from ENU unit vectors ``(..., N, 3)`` (rows with w == 0 ignored); also cond(H^T H).
+
+    ``isb`` (N, G − 1): indicator columns of inter-system biases, estimated with the fix;
+    a system absent from a fix gets a unit constraint (it does not change the DOP).
+    The DOP of a multi-system fix is that of position and the reference system's clock
+    with the biases estimated too (GDOP² = PDOP² + TDOP²).
+    """
     H = np.concatenate([-u_enu, np.ones(u_enu.shape[:-1] + (1,))], axis=-1)
+    n_b = 0 if isb is None else isb.shape[1]
+    if n_b:
+        H = np.concatenate([H, np.broadcast_to(isb, u_enu.shape[:-1] + (n_b,))], axis=-1)
     Hw = H if w is None else H * (w > 0)[..., None]
     N = np.einsum("...ki,...kj->...ij", Hw, Hw)
+    if n_b:
+        wpos = np.ones(u_enu.shape[:-1]) if w is None else (w > 0) * 1.0
+        seen = np.einsum("...k,kj->...j", wpos, isb) > 0
+        for j in range(n_b):
+            N[..., 4 + j, 4 + j] += np.where(seen[..., j], 0.0, 1.0)
     cond = np.linalg.cond(N)
     with np.errstate(all="ignore"):
         ok = np.isfinite(cond) & (cond < 1e12)
-        Nsafe = np.where(ok[..., None, None], N, np.eye(4))
+        Nsafe = np.where(ok[..., None, None], N, np.eye(N.shape[-1]))
         Q = np.linalg.inv(Nsafe)
-        d = np.where(ok[..., None], np.einsum("...ii->...i", Q), np.inf)
+        d = np.where(ok[..., None], np.einsum("...ii->...i", Q)[..., :4], np.inf)
         d = np.maximum(d, 0.0)
         vals = [np.sqrt(d.sum(-1)), np.sqrt(d[..., :3].sum(-1)), np.sqrt(d[..., :2].sum(-1)),
                 np.sqrt(d[..., 2]), np.sqrt(d[..., 3])]
@@ -479,14 +498,26 @@ def elevation_weights(elevation, a: float = 0.3, b: float = 0.3, iono=None, iono
     return 1.0 / var
 
 
-def _gn_step(sat, rho, w, x, r_prev, active, sagnac=True):
+def _isb_columns(groups, n_sats: int) -> np.ndarray:
+    """(S, G−1) indicator columns of the inter-system biases: 1 where satellite s is of system g ≥ 1."""
+    if groups is None:
+        return np.zeros((n_sats, 0))
+    g = np.asarray(groups)
+    n = int(g.max()) + 1 if g.size else 1
+    return (g[:, None] == np.arange(1, n)[None, :]).astype(float)
+
+
+def _gn_step(sat, rho, w, x, r_prev, active, sagnac=True, isb=None):
     """One Gauss–Newton step for ``M`` epochs at once.
 
     ``sat`` (M, S, 3) satellites at transmission, ``rho`` (M, S) corrected pseudoranges
-    (finite everywhere), ``w`` (M, S) weights with 0 for unused rows, ``x`` (M, 4),
-    ``r_prev`` (M, S) the ranges of the previous step (for the flight time of the
-    Earth-rotation correction), ``active`` (M,) epochs to solve (others: step 0).
-    Returns the step (M, 4), ranges, residuals before the step and unit vectors.
+    (finite everywhere), ``w`` (M, S) weights with 0 for unused rows, ``x`` (M, 4 + G − 1)
+    (position, receiver clock, then one inter-system bias per extra system), ``r_prev``
+    (M, S) the ranges of the previous step (for the flight time of the Earth-rotation
+    correction), ``active`` (M,) epochs to solve (others: step 0), ``isb`` (S, G − 1) the
+    indicator columns of :func:`_isb_columns` (None: GPS only). An extra system with no
+    satellite in an epoch gets the constraint "its bias stays 0" so the step is defined.
+    Returns the step, ranges, residuals before the step and unit vectors.
     """
     p = x[:, None, :3]
     if sagnac:
@@ -498,24 +529,35 @@ def _gn_step(sat, rho, w, x, r_prev, active, sagnac=True):
         d = sat - p
     r = np.sqrt(np.einsum("msi,msi->ms", d, d))
     u = d / r[..., None]
-    v = rho - r - x[:, 3:4]
-    H = np.concatenate([-u, np.ones(r.shape + (1,))], axis=-1)
-    HwT = np.swapaxes(H * w[..., None], 1, 2)                     # (M, 4, S)
+    n_x = x.shape[1]
+    if isb is None or isb.shape[1] == 0:
+        v = rho - r - x[:, 3:4]
+        H = np.concatenate([-u, np.ones(r.shape + (1,))], axis=-1)
+    else:
+        v = rho - r - x[:, 3:4] - x[:, 4:] @ isb.T
+        H = np.concatenate([-u, np.ones(r.shape + (1,)), np.broadcast_to(isb, r.shape + (isb.shape[1],))], axis=-1)
+    HwT = np.swapaxes(H * w[..., None], 1, 2)                     # (M, n_x, S)
     N = HwT @ H
     g = HwT @ v[..., None]
-    N[~active] = np.eye(4)
+    if n_x > 4:
+        seen = (w > 0) @ isb > 0                                   # (M, G-1): system present in the epoch
+        for j in range(n_x - 4):
+            miss = ~seen[:, j]
+            N[miss, 4 + j, 4 + j] += 1.0
+            g[miss, 4 + j, 0] -= x[miss, 4 + j]
+    N[~active] = np.eye(n_x)
     g[~active] = 0.0
     return np.linalg.solve(N, g)[..., 0], r, v, u
 
 
-def _gn_batch(sat, rho, w, x, active, *, sagnac=True, max_iter=20, tol=1e-4):
+def _gn_batch(sat, rho, w, x, active, *, sagnac=True, max_iter=20, tol=1e-4, isb=None):
     """Iterate :func:`_gn_step` until every active epoch's step is below ``tol`` (m)."""
     x = x.copy()
     r = np.sqrt(np.einsum("msi,msi->ms", sat - x[:, None, :3], sat - x[:, None, :3]))
     iters = np.zeros(len(x), dtype=int)
     todo = active.copy()
     for _ in range(max_iter):
-        dx, r, _, _ = _gn_step(sat, rho, w, x, r, todo, sagnac)
+        dx, r, _, _ = _gn_step(sat, rho, w, x, r, todo, sagnac, isb)
         x += dx
         iters += todo
         todo &= np.linalg.norm(dx, axis=1) >= tol
@@ -822,7 +864,11 @@ def random_constellation(receiver_pos, n_sats: int, *, rng: np.random.Generator,
 # ---- broadcast ephemeris ---------------------------------------------------------------------------
 
 def read_rinex_obs(path) -> RinexObservations:
-    """Read a RINEX 2 observation file (GPS), keeping the epoch time tags exact.
+    """Read a RINEX observation file (2.10/2.11 GPS; 3.0x/4.0x every system), keeping the time tags exact.
+
+    Plain, gzip, zip or Hatanaka-compressed. RINEX 3 data are keyed by the
+    three-character codes (``obs["C2I"]``) with NaN for satellites of systems
+    that do not have them; ``.sats`` (``"C05"``, ``"G01"``…) names the columns.
 
     georinex 1.16.2 truncates some RINEX-2 time tags by a millisecond
     (``29.9990000`` s read as 29.998 s), which moves the fix by about 0.7 m; this
@@ -840,12 +886,19 @@ def read_rinex_obs(path) -> RinexObservations:
     >>> obs = read_rinex_obs(datasets.load_geonet_2005().obs["3040"])
     >>> obs.time_tags[13], f"{obs.tow[13]:.3f}", obs["C1"].shape
     ('29.9990000', '518789.999', (120, 12))
+    >>> tl = read_rinex_obs(datasets.load_tlse_2022().obs)
+    >>> tl.version, tl.obs_types_by_system["C"][:3], [str(s) for s in tl.sats[:2]]
+    ('3.05', ('C2I', 'C6I', 'C7I'), ['C05', 'C06'])
     """
     return _read_obs(path)
 
 
 def read_rinex_nav(path) -> BroadcastEphemerides:
-    """Read a RINEX 2 GPS navigation file with georinex: broadcast ephemerides and Klobuchar coefficients.
+    """Read a navigation file: broadcast ephemerides and ionosphere coefficients.
+
+    RINEX 2 GPS files with georinex; RINEX 3/4 mixed files (GPS, BeiDou, Galileo
+    records; GPSA/GPSB, BDSA/BDSB, GAL coefficients) with the course's own reader,
+    times converted to GPS time (BeiDou: BDT + 14 s).
 
     Returns
     -------
@@ -859,28 +912,70 @@ def read_rinex_nav(path) -> BroadcastEphemerides:
     >>> nav = read_rinex_nav(datasets.load_geonet_2005().nav["0759"])
     >>> len(nav), len(set(nav.prn)), nav.beta.tolist()
     (162, 28, [88060.0, 16380.0, -196600.0, -131100.0])
+    >>> mixed = read_rinex_nav(datasets.load_tlse_2022().nav)
+    >>> sorted(set(mixed.system.tolist())), mixed.bds_alpha.tolist()
+    (['C', 'E', 'G'], [1.4901e-08, 7.4506e-09, -4.1723e-07, 7.1526e-07])
     """
     return _read_nav(path)
+
+
+def read_sp3(path) -> PreciseOrbits:
+    """Read precise orbits and clocks (SP3-c/d, e.g. IGS finals): positions in m, clocks in s, GPS time.
+
+    Examples
+    --------
+    >>> from mcsensors import datasets
+    >>> sp3 = read_sp3(datasets.load_tlse_2022().sp3)
+    >>> sp3.positions.shape, round(float(sp3.positions[0, 0, 0]), 3), round(float(sp3.clocks[0, 0]) * 1e6, 6)
+    ((96, 32, 3), 13882271.956, 469.12164)
+    """
+    return _read_sp3(path)
 
 
 _DUMMY_SAT = np.array([GPS_ORBIT_RADIUS, 0.0, 0.0])
 _MAX_DTOE = 7200.0   # s: use an ephemeris at most 2 h from its reference time (as RTKLIB does)
 
 
-def _select_ephemeris(nav: BroadcastEphemerides, prn, t) -> np.ndarray:
-    """Index into ``nav`` of the healthy ephemeris of ``prn`` nearest to ``t`` in toe; −1 if none."""
-    prn = np.asarray(prn)
+def _sat_ids(prn) -> np.ndarray:
+    """Satellite identifiers: integers are GPS PRNs (``3`` -> ``"G03"``), strings are kept (``"C05"``)."""
+    a = np.asarray(prn)
+    if a.dtype.kind in "iu":
+        return np.char.add("G", np.char.zfill(a.astype(str), 2)).astype("<U3")
+    if a.dtype.kind in "fc":
+        return np.char.add("G", np.char.zfill(a.astype(int).astype(str), 2)).astype("<U3")
+    return a.astype("<U3")
+
+
+def _healthy(nav: BroadcastEphemerides) -> np.ndarray:
+    """Healthy records; Galileo: the health bits of the signals the record's message serves."""
+    h = np.nan_to_num(nav.health, nan=1.0).astype(int)
+    gal = nav.system == "E"
+    fnav = (nav.data_source & 2) != 0
+    # Galileo health word: E5a (F/NAV) bits 3-5, E1-B bits 0-2, E5b bits 6-8
+    gal_ok = np.where(fnav, (h & 0b000111000) == 0, (h & 0b111000111) == 0)
+    return np.where(gal, gal_ok, h == 0)
+
+
+def _select_ephemeris(nav: BroadcastEphemerides, prn, t, allowed=None) -> np.ndarray:
+    """Index into ``nav`` of the healthy ephemeris of ``prn`` nearest to ``t`` in toe; −1 if none.
+
+    ``prn``: GPS PRNs (integers) or satellite identifiers (``"C05"``); ``allowed``:
+    optional mask of the records that may be used (e.g. Galileo I/NAV only).
+    """
+    sat = _sat_ids(prn)
     t = np.asarray(t, float)
-    shape = np.broadcast_shapes(prn.shape, t.shape)
-    prn, t = np.broadcast_to(prn, shape).ravel(), np.broadcast_to(t, shape).ravel()
-    out = np.full(prn.size, -1, dtype=int)
+    shape = np.broadcast_shapes(sat.shape, t.shape)
+    sat, t = np.broadcast_to(sat, shape).ravel(), np.broadcast_to(t, shape).ravel()
+    out = np.full(sat.size, -1, dtype=int)
     ok = np.isfinite(t)
-    healthy = nav.health == 0
-    for p in np.unique(prn[ok]):
-        k = np.flatnonzero((nav.prn == p) & healthy)
+    healthy = _healthy(nav)
+    if allowed is not None:
+        healthy = healthy & allowed
+    for p in np.unique(sat[ok]):
+        k = np.flatnonzero((nav.sat == p) & healthy)
         if k.size == 0:
             continue
-        sel = np.flatnonzero(ok & (prn == p))
+        sel = np.flatnonzero(ok & (sat == p))
         dt = np.abs(t[sel, None] - nav.toe[None, k])
         # nearest toe; on a tie the later record, as RTKLIB
         j = dt.shape[1] - 1 - np.argmin(dt[:, ::-1], axis=1)
@@ -889,13 +984,43 @@ def _select_ephemeris(nav: BroadcastEphemerides, prn, t) -> np.ndarray:
     return out.reshape(shape)
 
 
-def _kepler(nav: BroadcastEphemerides, idx: np.ndarray, t: np.ndarray, tgd: bool):
-    """Satellite ECEF position (at ``t``, in the ECEF frame of ``t``) and clock offset, IS-GPS-200."""
+#: Earth's gravitational constant (m³/s²) and rotation rate (rad/s) of each system's interface document.
+_SYS_GM = {"G": GM, "C": 3.986004418e14, "E": 3.986004418e14}
+_SYS_OMEGA = {"G": OMEGA_E, "C": 7.2921150e-5, "E": 7.2921151467e-5}
+_BDS_GEO_INCLINATION = np.radians(-5.0)
+
+
+def is_bds_geo(sat) -> np.ndarray:
+    """True for BeiDou geostationary satellites (C01–C05, C59–C63), whose broadcast orbit has its own frame.
+
+    Examples
+    --------
+    >>> is_bds_geo(["C05", "C06", "G05", "C60"]).tolist()
+    [True, False, False, True]
+    """
+    s = _sat_ids(sat)
+    num = np.array([int(x[1:]) for x in np.ravel(s)]).reshape(s.shape)
+    return (np.char.startswith(s, "C")) & ((num <= 5) | (num >= 59))
+
+
+def _kepler(nav: BroadcastEphemerides, idx: np.ndarray, t: np.ndarray, tgd=True):
+    """Satellite ECEF position (at ``t``, in the ECEF frame of ``t``) and clock offset.
+
+    IS-GPS-200 for GPS, the BeiDou ICD (BDS-SIS-ICD-B1I-3.0, with the geostationary
+    satellites' rotation) and the Galileo OS SIS ICD, each with its own ``μ`` and ``ω_e``.
+    ``tgd``: True subtracts the group delay of the system's first single-frequency signal
+    (GPS ``T_GD`` for L1, BeiDou ``T_GD1`` for B1I, Galileo ``BGD(E1,E5b)`` of an I/NAV record,
+    ``BGD(E1,E5a)`` of an F/NAV record, both for E1), False nothing, an array subtracts that group delay (s) per entry of ``idx``.
+    """
     g = lambda a: a[idx]  # noqa: E731
+    sys_ = nav.system[idx]
+    gm = np.where(sys_ == "G", _SYS_GM["G"], _SYS_GM["C"])
+    om_e = np.where(sys_ == "C", _SYS_OMEGA["C"], _SYS_OMEGA["G"])
+    f_rel = -2.0 * np.sqrt(gm) / C**2
     sqrt_a, e = g(nav.sqrt_a), g(nav.e)
     a = sqrt_a * sqrt_a
     tk = t - g(nav.toe)
-    n = np.sqrt(GM / a**3) + g(nav.dn)
+    n = np.sqrt(gm / a**3) + g(nav.dn)
     m = g(nav.m0) + n * tk
     E = m.copy()
     for _ in range(30):
@@ -910,18 +1035,85 @@ def _kepler(nav: BroadcastEphemerides, idx: np.ndarray, t: np.ndarray, tgd: bool
     u = phi + g(nav.cus) * s2 + g(nav.cuc) * c2
     r = a * (1.0 - e * cE) + g(nav.crs) * s2 + g(nav.crc) * c2
     i = g(nav.i0) + g(nav.idot) * tk + g(nav.cis) * s2 + g(nav.cic) * c2
-    om = g(nav.omega0) + (g(nav.omega_dot) - OMEGA_E) * tk - OMEGA_E * g(nav.toe_sow)
+    geo = is_bds_geo(nav.sat[idx]) if (sys_ == "C").any() else np.zeros(len(idx), bool)
+    # GEO: the ascending node in an inertial-like frame, then R_z(ω_e t_k) R_x(−5°) (BDS ICD 5.2.4.12)
+    om = g(nav.omega0) + np.where(geo, g(nav.omega_dot), g(nav.omega_dot) - om_e) * tk - om_e * g(nav.toe_sow)
     xp, yp = r * np.cos(u), r * np.sin(u)
     co, so, ci = np.cos(om), np.sin(om), np.cos(i)
     pos = np.stack([xp * co - yp * ci * so, xp * so + yp * ci * co, yp * np.sin(i)], axis=-1)
+    if geo.any():
+        pg = pos[geo]
+        cf, sf = np.cos(_BDS_GEO_INCLINATION), np.sin(_BDS_GEO_INCLINATION)
+        y1 = cf * pg[:, 1] + sf * pg[:, 2]
+        z1 = -sf * pg[:, 1] + cf * pg[:, 2]
+        th = om_e[geo] * tk[geo]
+        ct, st = np.cos(th), np.sin(th)
+        pos[geo] = np.stack([ct * pg[:, 0] + st * y1, -st * pg[:, 0] + ct * y1, z1], axis=-1)
     dtc = t - g(nav.toc)
-    clk = g(nav.af0) + g(nav.af1) * dtc + g(nav.af2) * dtc * dtc + _F_REL * e * sqrt_a * sE
-    if tgd:
-        clk = clk - g(nav.tgd)
+    clk = g(nav.af0) + g(nav.af1) * dtc + g(nav.af2) * dtc * dtc + f_rel * e * sqrt_a * sE
+    if isinstance(tgd, (bool, np.bool_)):
+        if tgd:
+            inav = (sys_ == "E") & ((g(nav.data_source) & 2) == 0)
+            clk = clk - np.where(inav, g(nav.tgd2), g(nav.tgd))
+    else:
+        clk = clk - np.asarray(tgd, float)
     return pos, clk
 
 
-def satellite_position_clock(nav: BroadcastEphemerides, prn, t, *, tgd: bool = True):
+#: Carrier frequencies (Hz) of the code observables, by system and RINEX 3 band digit.
+FREQUENCIES = {"G": {"1": 1575.42e6, "2": 1227.60e6, "5": 1176.45e6},
+               "C": {"1": 1575.42e6, "2": 1561.098e6, "5": 1176.45e6, "6": 1268.52e6, "7": 1207.14e6,
+                     "8": 1191.795e6},
+               "E": {"1": 1575.42e6, "5": 1176.45e6, "6": 1278.75e6, "7": 1207.14e6, "8": 1191.795e6}}
+#: Default code observable of each system (RINEX 3): GPS L1 C/A, BeiDou B1I, Galileo E1 (B+C).
+DEFAULT_CODES = {"G": "C1C", "C": "C2I", "E": "C1X"}
+SYSTEM_NAMES = {"G": "GPS", "C": "BeiDou", "E": "Galileo", "R": "GLONASS", "S": "SBAS", "J": "QZSS",
+                "I": "NavIC"}
+
+
+def _code_model(system: str, code: str):
+    """How the broadcast group delay applies to a code: (field, factor, Galileo message) for that code.
+
+    ``field`` is ``"tgd"``, ``"tgd2"`` or None (no broadcast correction for that signal);
+    the group delay subtracted from the clock is ``factor × nav.<field>``; the message is
+    ``"inav"`` or ``"fnav"`` for Galileo (the clock of each refers to a different pair), else None.
+    """
+    if len(code) == 2:                      # RINEX 2 names: C1, P1 (L1), P2 (L2)
+        return ("tgd", 1.0, None) if code[1] == "1" else ("tgd", (77 / 60) ** 2, None)
+    band = code[1]
+    if system == "G":
+        if band == "1":
+            return "tgd", 1.0, None
+        if band == "2":
+            return "tgd", (77 / 60) ** 2, None
+        return None, 0.0, None
+    if system == "C":
+        if code in ("C2I", "C1I"):          # B1I (C1I in RINEX 3.01, C2I since 3.02)
+            return "tgd", 1.0, None
+        if code == "C7I":                   # B2I
+            return "tgd2", 1.0, None
+        return None, 0.0, None              # B3I is the clock's reference; B1C/B2a need CNAV's ISCs
+    if system == "E":
+        f1 = FREQUENCIES["E"]["1"]
+        if band == "1":
+            return "tgd2", 1.0, "inav"
+        if band == "7":
+            return "tgd2", (f1 / FREQUENCIES["E"]["7"]) ** 2, "inav"
+        if band == "5":
+            return "tgd", (f1 / FREQUENCIES["E"]["5"]) ** 2, "fnav"
+        return None, 0.0, "inav"
+    return None, 0.0, None
+
+
+def _allowed_records(nav: BroadcastEphemerides, message) -> np.ndarray | None:
+    if message is None:
+        return None
+    fnav = (nav.data_source & 2) != 0
+    gal = nav.system == "E"
+    return ~gal | (fnav if message == "fnav" else ~fnav)
+
+
+def satellite_position_clock(nav: BroadcastEphemerides, prn, t, *, tgd: bool = True, code: str | None = None):
     """Satellite position and clock offset from the broadcast ephemeris at GPS time ``t``.
 
     Keplerian orbit with the harmonic corrections of the GPS interface
@@ -930,16 +1122,27 @@ def satellite_position_clock(nav: BroadcastEphemerides, prn, t, *, tgd: bool = T
     term ``Δt_r = F e √A sin E_k``, minus the group delay ``T_GD`` for an L1
     single-frequency user (``tgd=True``).
 
+    BeiDou and Galileo use the same Keplerian model with their own constants
+    (``μ``, ``ω_e``) and time: the ephemeris is in BeiDou time (BDT = GPST − 14 s),
+    converted by the reader, so ``t`` is always GPS time. BeiDou's
+    geostationary satellites (C01–C05, C59–C63) are computed in a frame turned by
+    −5° about x and then rotated by the Earth's turn since ``t_oe`` (BDS ICD
+    5.2.4.12); ``T_GD1`` is the B1I group delay. Galileo's E1 users take the
+    I/NAV message and ``BGD(E1, E5b)``.
+
     Parameters
     ----------
     nav : BroadcastEphemerides
         From :func:`read_rinex_nav`.
-    prn : int or array_like of int
-        Satellite numbers.
+    prn : int, str or array_like
+        GPS satellite numbers, or identifiers such as ``"G05"``, ``"C05"``, ``"E11"``.
     t : float or array_like
         GPS time of *transmission* in seconds of week ``nav.week``.
     tgd : bool, default True
-        Subtract ``T_GD`` (for L1 C/A or P1 pseudoranges).
+        Subtract the group delay of the signal (``code``; default the system's first
+        single-frequency signal: GPS L1, BeiDou B1I, Galileo E1).
+    code : str, optional
+        A RINEX 3 code (``"C1C"``, ``"C2I"``, ``"C7I"``, ``"C5Q"``…) whose group delay to apply.
 
     Returns
     -------
@@ -957,18 +1160,36 @@ def satellite_position_clock(nav: BroadcastEphemerides, prn, t, *, tgd: bool = T
     >>> pos, clk = satellite_position_clock(nav, 3, 518400.0)
     >>> round(float(np.linalg.norm(pos)) / 1e3, 1), round(float(clk) * 1e6, 3)
     (26701.8, 96.726)
+
+    A BeiDou geostationary satellite stays over the equator at 58.75° E:
+
+    >>> nav3 = read_rinex_nav(datasets.load_tlse_2022().nav)
+    >>> llh = ecef_to_geodetic(satellite_position_clock(nav3, "C05", 518400.0)[0])
+    >>> np.round(np.degrees(llh[:2]), 1).tolist(), round(float(llh[2]) / 1e3)
+    ([2.0, 58.8], 35815)
     """
-    prn = np.asarray(prn)
+    sat = _sat_ids(prn)
     t = np.asarray(t, float)
-    idx = _select_ephemeris(nav, prn, t)
-    shape = idx.shape
+    shape = np.broadcast_shapes(sat.shape, t.shape)
+    sat_b = np.broadcast_to(sat, shape)
+    idx = np.full(shape, -1, dtype=int)
+    gd = np.zeros(shape)
+    for sys_ in sorted({x[0] for x in sat_b.ravel()}):
+        here = np.char.startswith(sat_b, sys_)
+        c = code if code is not None else DEFAULT_CODES.get(sys_, "C1C")
+        fld, fac, msg = _code_model(sys_, c)
+        k = _select_ephemeris(nav, sat_b, t, _allowed_records(nav, msg))
+        idx = np.where(here, k, idx)
+        if tgd and fld is not None:
+            kk = np.where(here & (k >= 0), k, 0)
+            gd = np.where(here, fac * getattr(nav, fld)[kk], gd)
     pos = np.full(shape + (3,), np.nan)
     clk = np.full(shape, np.nan)
     ok = idx >= 0
     if ok.any():
         tt = np.broadcast_to(t, shape)[ok]
-        p, c = _kepler(nav, idx[ok], tt, tgd)
-        pos[ok], clk[ok] = p, c
+        p, c_ = _kepler(nav, idx[ok], tt, gd[ok] if tgd else False)
+        pos[ok], clk[ok] = p, c_
     return pos, clk
 
 
@@ -1019,6 +1240,54 @@ def klobuchar(alpha, beta, lat, lon, azimuth, elevation, tow) -> np.ndarray:
     x = 2.0 * np.pi * (t - 50400.0) / per
     day = 5e-9 + amp * (1.0 - x * x / 2.0 + x**4 / 24.0)
     return C * f * np.where(np.abs(x) < 1.57, day, 5e-9)
+
+
+def klobuchar_bds(alpha, beta, lat, lon, azimuth, elevation, tow_bdt) -> np.ndarray:
+    """Ionospheric delay on BeiDou B1I (m) of BeiDou's Klobuchar-type model (BDS-SIS-ICD-B1I-3.0 5.2.4.7).
+
+    BeiDou broadcasts its own eight coefficients (BDSA/BDSB in RINEX 3). The model
+    differs from GPS's: a thin shell at 375 km over a 6378 km sphere, the pierce
+    point's *geographic* latitude (not geomagnetic), ``|φ_M|`` in the polynomials,
+    the full cosine, a period between 72 000 s and 172 800 s, and BeiDou time.
+    For another BeiDou signal multiply by ``(f_B1I / f)²``.
+
+    Parameters
+    ----------
+    alpha, beta : array_like, shape (4,)
+        BDSA and BDSB of the navigation header.
+    lat, lon : float or array_like
+        Receiver geodetic latitude and longitude (rad).
+    azimuth, elevation : array_like
+        Of the satellite (rad).
+    tow_bdt : float or array_like
+        BeiDou time of reception, seconds of the week (GPS time − 14 s).
+
+    Examples
+    --------
+    >>> a = [1.4901e-08, 7.4506e-09, -4.1723e-07, 7.1526e-07]
+    >>> b = [1.1878e+05, 3.1130e+05, -3.6700e+06, 3.6045e+06]
+    >>> round(float(klobuchar_bds(a, b, np.radians(39.9), np.radians(116.4), 0.0, np.pi / 2, 6 * 3600.0)), 3)
+    2.647
+    """
+    alpha = np.asarray(alpha, float)
+    beta = np.asarray(beta, float)
+    if alpha.shape != (4,) or beta.shape != (4,) or not (np.isfinite(alpha).all() and np.isfinite(beta).all()):
+        raise ValueError("klobuchar_bds needs the 4 BDSA and 4 BDSB coefficients of the navigation header; "
+                         f"got {alpha} and {beta}")
+    el = np.asarray(elevation, float)
+    az = np.asarray(azimuth, float)
+    lat = np.asarray(lat, float)
+    lon = np.asarray(lon, float)
+    k = 6378.0 / (6378.0 + 375.0) * np.cos(el)
+    psi = np.pi / 2 - el - np.arcsin(k)
+    phi_m = np.arcsin(np.clip(np.sin(lat) * np.cos(psi) + np.cos(lat) * np.sin(psi) * np.cos(az), -1, 1))
+    lam_m = lon + np.arcsin(np.clip(np.sin(psi) * np.sin(az) / np.cos(phi_m), -1, 1))
+    t = np.mod(np.asarray(tow_bdt, float) + lam_m * 43200.0 / np.pi, 86400.0)
+    x = np.abs(phi_m / np.pi)
+    a2 = np.maximum(np.polyval(alpha[::-1], x), 0.0)
+    a4 = np.clip(np.polyval(beta[::-1], x), 72000.0, 172800.0)
+    iz = np.where(np.abs(t - 50400.0) < a4 / 4.0, 5e-9 + a2 * np.cos(2 * np.pi * (t - 50400.0) / a4), 5e-9)
+    return C * iz / np.sqrt(1.0 - k * k)
 
 
 def saastamoinen(lat, height, elevation, humidity: float = 0.7) -> np.ndarray:
@@ -1073,6 +1342,12 @@ class EpochData:
         Satellite clock offsets ``δt_s`` at transmission (s), relativistic term and ``T_GD`` included.
     transmit_time : ndarray
         GPS time of transmission (s of week).
+    sats, systems : ndarray of str, shape (S,)
+        Satellite identifiers (``"G05"``, ``"C05"``) and their system letters.
+    codes : dict
+        The code observable used for each system.
+    frequencies : ndarray, shape (S,)
+        Carrier frequency of each satellite's code observable (Hz).
     """
 
     station: str
@@ -1087,6 +1362,23 @@ class EpochData:
     reference_position: np.ndarray
     alpha: np.ndarray
     beta: np.ndarray
+    sats: np.ndarray = None
+    systems: np.ndarray = None
+    codes: dict = None
+    frequencies: np.ndarray = None
+    bds_alpha: np.ndarray = None
+    bds_beta: np.ndarray = None
+    ura: np.ndarray = None
+
+    def __post_init__(self):
+        if self.sats is None:
+            self.sats = _sat_ids(self.prns)
+        if self.systems is None:
+            self.systems = np.array([x[0] for x in self.sats], dtype="<U1")
+        if self.codes is None:
+            self.codes = {"G": self.code}
+        if self.frequencies is None:
+            self.frequencies = np.full(len(self.sats), _L1)
 
 
 def _as_obs(obs) -> RinexObservations:
@@ -1103,7 +1395,48 @@ def _fmt_week_tow(week, tow):
     return str(t).replace("T", " ")
 
 
-def prepare_epochs(obs, nav, *, code: str = "C1") -> EpochData:
+def _parse_systems(systems, obs: RinexObservations) -> str:
+    if systems is None:
+        return "G"
+    if not isinstance(systems, str) or not systems:
+        raise ValueError(f"systems must be a string of system letters such as 'G', 'GC' or 'GEC', got {systems!r}")
+    out = "".join(dict.fromkeys(systems.upper()))
+    bad = [c for c in out if c not in "GCE"]
+    if bad:
+        raise ValueError(f"systems {bad} are not supported: use G (GPS), C (BeiDou) and E (Galileo), "
+                         f"e.g. systems='GEC'")
+    missing = [c for c in out if c not in set(obs.systems.tolist())]
+    if missing:
+        have = "".join(sorted(set(obs.systems.tolist()) & set("GCE")))
+        raise ValueError(f"{Path(obs.path).name} has no {', '.join(SYSTEM_NAMES[c] for c in missing)} "
+                         f"observations; it has systems {have!r}")
+    return out
+
+
+def _resolve_codes(code, systems: str, obs: RinexObservations) -> dict:
+    """The code observable of each system: ``code`` None (defaults), a str (every system) or a dict."""
+    v2 = str(obs.version).startswith("2")
+    if code is None:
+        codes = {c: ("C1" if v2 else DEFAULT_CODES[c]) for c in systems}
+    elif isinstance(code, str):
+        codes = {c: code for c in systems}
+    elif isinstance(code, dict):
+        bad = set(code) - set("GCE")
+        if bad:
+            raise ValueError(f"code keys must be system letters G, C, E; got {sorted(bad)}")
+        codes = {c: code.get(c, "C1" if v2 else DEFAULT_CODES[c]) for c in systems}
+    else:
+        raise ValueError(f"code must be None, a code such as 'C1C' or a dict {{'G': 'C1C', 'C': 'C2I'}}, got {code!r}")
+    for c, k in codes.items():
+        present = obs.obs_types_by_system.get(c, obs.obs_types if v2 else ())
+        if k not in present:
+            pr = [t for t in present if t[:1] in ("C", "P")]
+            raise ValueError(f"{Path(obs.path).name} has no {k!r} pseudoranges for {SYSTEM_NAMES[c]}; its "
+                             f"{SYSTEM_NAMES[c]} code observables are {', '.join(pr)}: pass code={{'{c}': '{pr[0] if pr else '...'}'}}")
+    return codes
+
+
+def prepare_epochs(obs, nav, *, code=None, systems: str | None = None) -> EpochData:
     """Satellite positions and clocks at signal transmission for every epoch and satellite.
 
     The transmission time follows from the pseudorange itself: the satellite's
@@ -1115,25 +1448,55 @@ def prepare_epochs(obs, nav, *, code: str = "C1") -> EpochData:
     ----------
     obs : path or RinexObservations
     nav : path or BroadcastEphemerides
-    code : str, default "C1"
-        The pseudorange observable (``"C1"`` L1 C/A, ``"P1"``, ``"P2"``).
+    code : str or dict, optional
+        The pseudorange observable. RINEX 2: ``"C1"`` (default, L1 C/A), ``"P1"``, ``"P2"``.
+        RINEX 3: one code for every system, or a dict per system; defaults
+        ``{"G": "C1C", "C": "C2I", "E": "C1X"}`` (GPS L1 C/A, BeiDou B1I, Galileo E1).
+    systems : str, optional
+        Which systems: ``"G"`` (default), ``"C"``, ``"E"``, ``"GC"``, ``"GEC"``, …
 
     Raises
     ------
     ValueError
         If the navigation file does not cover the observations (different day
-        or week), or the observable is missing.
+        or week), or the observable is missing (the message names those present).
+
+    Examples
+    --------
+    >>> from mcsensors import datasets
+    >>> ds = datasets.load_tlse_2022()
+    >>> ep = prepare_epochs(ds.obs, ds.nav, systems="GC")
+    >>> ep.codes, ep.pseudorange.shape
+    ({'G': 'C1C', 'C': 'C2I'}, (120, 23))
     """
     obs = _as_obs(obs)
     nav = _as_nav(nav)
-    if code not in obs.data:
-        raise ValueError(f"{Path(obs.path).name} has no {code!r} pseudoranges; it has {', '.join(obs.obs_types)}")
-    rho = obs.data[code].copy()
-    rho[~((rho > 1.0e7) & (rho < 5.0e7))] = np.nan            # empty or absurd values
+    systems = _parse_systems(systems, obs)
+    codes = _resolve_codes(code, systems, obs)
+    cols = np.flatnonzero(np.isin(obs.systems, list(systems)))
+    sats = obs.sats[cols]
+    sys_s = obs.systems[cols]
+    rho = np.full((len(obs.tow), len(cols)), np.nan)
+    freq = np.full(len(cols), np.nan)
+    for c in systems:
+        here = sys_s == c
+        rho[:, here] = obs.data[codes[c]][:, cols[here]]
+        k = codes[c]
+        freq[here] = _L1 if len(k) == 2 else FREQUENCIES[c].get(k[1], np.nan)
+    rho[~((rho > 1.0e7) & (rho < 5.0e7))] = np.nan            # empty or absurd values (GEO: ~4e7 m)
     tow = obs.tow + (obs.week - nav.week) * SECONDS_PER_WEEK  # on the navigation file's clock
     t_rx = np.broadcast_to(tow[:, None], rho.shape)
     t_tx = t_rx - rho / C
-    idx = _select_ephemeris(nav, obs.prns[None, :], np.where(np.isfinite(rho), t_rx, np.nan))
+    t_sel = np.where(np.isfinite(rho), t_rx, np.nan)
+    idx = np.full(rho.shape, -1, dtype=int)
+    gd_fac = np.zeros(len(cols))
+    gd_fld = np.full(len(cols), "", dtype="<U4")
+    for c in systems:
+        here = sys_s == c
+        fld, fac, msg = _code_model(c, codes[c])
+        idx[:, here] = _select_ephemeris(nav, sats[None, here], t_sel[:, here], _allowed_records(nav, msg))
+        gd_fac[here] = fac
+        gd_fld[here] = fld or ""
     ok = idx >= 0
     if not ok.any():
         first = _fmt_week_tow(obs.week, obs.tow[0])
@@ -1146,16 +1509,28 @@ def prepare_epochs(obs, nav, *, code: str = "C1") -> EpochData:
     clk = np.full(rho.shape, np.nan)
     ii = idx[ok]
     tt = t_tx[ok]
+    col_of = np.broadcast_to(np.arange(len(cols))[None, :], rho.shape)[ok]
+    if set(systems) == {"G"} and np.all(gd_fld == "tgd") and np.all(gd_fac == 1.0):
+        gd = True                                  # GPS L1: T_GD (the RINEX 2 path, unchanged)
+    else:
+        tg = np.where(gd_fld[col_of] == "tgd", nav.tgd[ii], 0.0)
+        tg2 = np.where(gd_fld[col_of] == "tgd2", nav.tgd2[ii], 0.0)
+        gd = gd_fac[col_of] * np.nan_to_num(tg + tg2)
     dts = np.zeros_like(tt)
     for _ in range(2):                      # satellite clock at transmission (as RTKLIB's ephclk)
-        _, dts = _kepler(nav, ii, tt - dts, tgd=True)
-    p, c = _kepler(nav, ii, tt - dts, tgd=True)
-    sat_pos[ok], clk[ok] = p, c
+        _, dts = _kepler(nav, ii, tt - dts, tgd=gd)
+    p, c_ = _kepler(nav, ii, tt - dts, tgd=gd)
+    sat_pos[ok], clk[ok] = p, c_
     rho[~ok] = np.nan
     ttx = np.where(ok, t_tx - np.where(ok, clk, 0.0), np.nan)
-    return EpochData(station=obs.marker, week=nav.week, tow=tow, prns=obs.prns.copy(), code=code,
+    ura = np.full(rho.shape, np.nan)
+    ura[ok] = nav.sv_accuracy[ii]
+    code_str = codes[systems[0]] if len(systems) == 1 else " ".join(f"{c}:{k}" for c, k in codes.items())
+    return EpochData(station=obs.marker, week=nav.week, tow=tow, prns=obs.prns[cols].copy(), code=code_str,
                      pseudorange=rho, sat_pos=sat_pos, sat_clock=clk, transmit_time=ttx,
-                     reference_position=obs.approx_position.copy(), alpha=nav.alpha, beta=nav.beta)
+                     reference_position=obs.approx_position.copy(), alpha=nav.alpha, beta=nav.beta,
+                     sats=sats.copy(), systems=sys_s.copy(), codes=codes, frequencies=freq,
+                     bds_alpha=nav.bds_alpha, bds_beta=nav.bds_beta, ura=ura)
 
 
 @dataclass
@@ -1180,6 +1555,15 @@ class PositionSolutions:
     prns : ndarray, shape (S,)
     reference_position : ndarray, shape (3,)
         The header's APPROX POSITION XYZ, for comparison.
+    sats, systems : ndarray of str, shape (S,)
+        Satellite identifiers and system letters (columns of the (M, S) arrays).
+    system_order : str
+        The systems solved for; the clock is that of the first.
+    isb : ndarray, shape (M, G − 1)
+        Inter-system bias of each further system (m): its pseudoranges are longer by
+        this than the first system's clock explains. NaN where the system had no satellite.
+    raim_excluded : list of list of str
+        Per epoch, the satellites that RAIM excluded (``raim=True``).
     """
 
     station: str
@@ -1197,6 +1581,22 @@ class PositionSolutions:
     iterations: np.ndarray
     reference_position: np.ndarray
     options: dict = field(default_factory=dict)
+    sats: np.ndarray = None
+    systems: np.ndarray = None
+    system_order: str = "G"
+    isb: np.ndarray = None
+    raim_excluded: list = None
+    chi2: np.ndarray = None
+
+    def __post_init__(self):
+        if self.sats is None:
+            self.sats = _sat_ids(self.prns)
+        if self.systems is None:
+            self.systems = np.array([x[0] for x in self.sats], dtype="<U1")
+        if self.isb is None:
+            self.isb = np.zeros((len(self.times), 0))
+        if self.raim_excluded is None:
+            self.raim_excluded = [[] for _ in self.times]
 
     def enu_errors(self, reference=None) -> np.ndarray:
         """Fix minus ``reference`` (default the header position) in local ENU (m), shape (M, 3)."""
@@ -1208,22 +1608,42 @@ class PositionSolutions:
         return np.linalg.norm(self.enu_errors(reference), axis=1)
 
 
+def _system_groups(ep: EpochData, systems: str | None = None):
+    """Group index of each satellite (0: the reference system, the first of ``systems``) and the ISB columns."""
+    order = systems or "".join(dict.fromkeys(ep.systems.tolist()))
+    groups = np.array([order.index(c) for c in ep.systems], dtype=int)
+    return order, groups, (_isb_columns(groups, len(groups)) if len(order) > 1 else None)
+
+
+def _n_unknowns(mask, isb):
+    """Unknowns of each epoch's fix: position, clock, and a bias per extra system present."""
+    n = np.full(mask.shape[0], 4)
+    if isb is not None:
+        n = n + ((mask * 1.0) @ isb > 0).sum(axis=1)
+    return n
+
+
 def _solve_epochs(ep: EpochData, rho_corr_fn, *, elevation_mask_deg, weights, sagnac=True, max_iter=15,
-                  tol=1e-4):
+                  tol=1e-4, systems=None):
     """The two-stage batch fix shared by SPP and DGPS.
 
     1. Every satellite, equal weights, from the Earth's centre: a fix good to tens of metres.
     2. At that fix: elevations, the mask, the corrections ``rho_corr_fn(llh, az, el)`` and
        the weights; iterate again, corrections and weights re-evaluated at each step.
+
+    With several systems the unknowns are position, the receiver clock (in the first
+    system's time) and one inter-system bias per further system.
     """
     M, S = ep.pseudorange.shape
+    order, groups, isb = _system_groups(ep, systems)
+    n_x = 4 + (0 if isb is None else isb.shape[1])
     sat = np.where(np.isfinite(ep.sat_pos), ep.sat_pos, _DUMMY_SAT)  # unused rows: any finite far point
     base = ep.pseudorange + C * ep.sat_clock
     valid = np.isfinite(base)
     rho0 = np.where(valid, base, 0.0)
-    enough = valid.sum(axis=1) >= 4
-    x, its, _ = _gn_batch(sat, rho0, valid * 1.0, np.zeros((M, 4)), enough, sagnac=sagnac, max_iter=max_iter,
-                          tol=1e-3)
+    enough = valid.sum(axis=1) >= _n_unknowns(valid, isb)
+    x, its, _ = _gn_batch(sat, rho0, valid * 1.0, np.zeros((M, n_x)), enough, sagnac=sagnac, max_iter=max_iter,
+                          tol=1e-3, isb=isb)
 
     def geometry(x):
         r = np.linalg.norm(sat - x[:, None, :3], axis=-1)
@@ -1232,18 +1652,22 @@ def _solve_epochs(ep: EpochData, rho_corr_fn, *, elevation_mask_deg, weights, sa
 
     r, (az, el, llh) = geometry(x)
     mask = valid & (el >= np.radians(elevation_mask_deg)) & enough[:, None]
-    enough = mask.sum(axis=1) >= 4
+    enough = mask.sum(axis=1) >= _n_unknowns(mask, isb)
     mask &= enough[:, None]
     todo = enough.copy()
     for _ in range(max_iter):
         corr, extra_var = rho_corr_fn(llh, az, el, mask)
         rho = np.where(mask, rho0 - corr, 0.0)
-        if weights == "elevation":
+        if weights in ("elevation", "ura"):
             var = 1.0 / elevation_weights(el)
-            ww = np.where(mask, 1.0 / (var if extra_var is None else var + extra_var), 0.0)
+            if extra_var is not None:
+                var = var + extra_var
+            if weights == "ura":
+                var = var + np.nan_to_num(ep.ura, nan=10.0) ** 2
+            ww = np.where(mask, 1.0 / var, 0.0)
         else:
             ww = mask.astype(float)
-        dx, r, v, u = _gn_step(sat, rho, ww, x, r, todo, sagnac)
+        dx, r, v, u = _gn_step(sat, rho, ww, x, r, todo, sagnac, isb)
         x += dx
         its += todo
         todo &= np.linalg.norm(dx, axis=1) >= tol
@@ -1251,54 +1675,101 @@ def _solve_epochs(ep: EpochData, rho_corr_fn, *, elevation_mask_deg, weights, sa
         if not todo.any():
             break
     # residuals and unit vectors at the final estimate (corrections as in the last step)
-    _, r, v, u = _gn_step(sat, rho, ww, x, r, np.zeros(M, bool), sagnac)
+    _, r, v, u = _gn_step(sat, rho, ww, x, r, np.zeros(M, bool), sagnac, isb)
     R = np.moveaxis(enu_matrix(llh[:, 0], llh[:, 1]), -1, 0)
     u_enu = np.einsum("mij,msj->msi", R, u)
-    d, _ = _dop_from_unit(u_enu, mask.astype(float))
+    d, _ = _dop_from_unit(u_enu, mask.astype(float), isb)
     pos = np.where(enough[:, None], x[:, :3], np.nan)
     clk = np.where(enough, x[:, 3], np.nan)
     res = np.where(mask, v, np.nan)
     dd = DOP(*(np.where(enough, a, np.nan) for a in (d.gdop, d.pdop, d.hdop, d.vdop, d.tdop)))
-    return pos, clk, dd, mask, res, az, el, its
+    present = (mask * 1.0) @ isb > 0 if isb is not None else np.zeros((M, 0), bool)
+    isb_out = np.where(enough[:, None] & present, x[:, 4:], np.nan)
+    extra = dict(order=order, isb=isb_out, weights=ww, rho=rho, x=x, sat=sat, isb_cols=isb)
+    return pos, clk, dd, mask, res, az, el, its, extra
 
 
 def _check_weights_mask(weights, elevation_mask_deg):
-    if not (weights is None or (isinstance(weights, str) and weights == "elevation")):
-        raise ValueError(f"weights must be 'elevation' or None, got {weights!r}")
+    if not (weights is None or (isinstance(weights, str) and weights in ("elevation", "ura"))):
+        raise ValueError(f"weights must be 'elevation', 'ura' or None, got {weights!r}")
     if not np.isfinite(elevation_mask_deg) or not 0.0 <= elevation_mask_deg < 90.0:
         raise ValueError(f"elevation_mask_deg must be in [0, 90), got {elevation_mask_deg}")
 
 
+def _iono_delays(ep: EpochData, llh, az, el, tow):
+    """Broadcast ionosphere of every satellite (m) on its own signal.
+
+    GPS and Galileo: GPS's Klobuchar (Galileo's NeQuick-G is not implemented; RTKLIB
+    2.4.3 does the same), scaled from L1 by ``(f_L1/f)²``; BeiDou: its own Klobuchar-type
+    model with BDSA/BDSB for B1I, scaled by ``(f_B1I/f)²`` (GPS's, scaled, if the file has none).
+    """
+    lat, lon = llh[:, :1], llh[:, 1:2]
+    bds = ep.systems == "C"
+    out = np.zeros(az.shape)
+    others = ~bds
+    if others.any():
+        di = klobuchar(ep.alpha, ep.beta, lat, lon, az[:, others], el[:, others], tow)
+        out[:, others] = di * (_L1 / ep.frequencies[others]) ** 2
+    if bds.any():
+        fb1 = FREQUENCIES["C"]["2"]
+        if ep.bds_alpha is not None and np.isfinite(ep.bds_alpha).all() and np.isfinite(ep.bds_beta).all():
+            di = klobuchar_bds(ep.bds_alpha, ep.bds_beta, lat, lon, az[:, bds], el[:, bds], tow + BDT_MINUS_GPST)
+            out[:, bds] = di * (fb1 / ep.frequencies[bds]) ** 2
+        else:
+            di = klobuchar(ep.alpha, ep.beta, lat, lon, az[:, bds], el[:, bds], tow)
+            out[:, bds] = di * (_L1 / ep.frequencies[bds]) ** 2
+    return out
+
+
 def single_point_positions(obs_path, nav_path, *, iono: bool = True, tropo: bool = True,
-                           elevation_mask_deg: float = 15.0, weights="elevation", code: str = "C1",
-                           sagnac: bool = True) -> PositionSolutions:
-    """Single-point positioning (SPP) of every epoch of a RINEX observation file.
+                           elevation_mask_deg: float = 15.0, weights="elevation", code=None,
+                           sagnac: bool = True, systems: str | None = None, raim: bool = False,
+                           raim_sigma: float = 3.0, alpha: float = 1e-3) -> PositionSolutions:
+    """Single-point positioning (SPP) of every epoch of a RINEX observation file, one or several systems.
 
     Per epoch: satellite positions and clocks at transmission from the broadcast
     ephemeris (:func:`prepare_epochs`), the pseudorange corrected for the
-    satellite clock (with relativity and ``T_GD``), the Klobuchar ionosphere
-    (coefficients of the navigation header) and the Saastamoinen troposphere,
+    satellite clock (with relativity and the group delay: ``T_GD``, BeiDou's
+    ``T_GD1``, Galileo's ``BGD``), the broadcast ionosphere (GPS Klobuchar; BeiDou's
+    own coefficients for BeiDou) and the Saastamoinen troposphere,
     satellites below the elevation mask dropped, and the weighted Gauss–Newton
     fix with the Earth rotation applied in the iteration. All epochs are solved
     together (vectorised), which is what makes it fast.
+
+    With several systems (``systems="GC"``, ``"GEC"``, …) the unknowns are the
+    position, one receiver clock (in the first system's time) and one
+    inter-system bias per further system: each system's time scale and the
+    receiver's hardware delays for its signals differ by tens of nanoseconds.
 
     Parameters
     ----------
     obs_path : path or RinexObservations
     nav_path : path or BroadcastEphemerides
     iono, tropo : bool, default True
-        Apply the Klobuchar / Saastamoinen corrections.
+        Apply the broadcast ionosphere / Saastamoinen corrections.
     elevation_mask_deg : float, default 15
-    weights : "elevation" or None
-        ``"elevation"``: :func:`elevation_weights` with the residual Klobuchar error
-        (half the modelled delay) as extra variance when ``iono``; None: equal weights.
-    code : str, default "C1"
+    weights : "elevation", "ura" or None
+        ``"elevation"``: :func:`elevation_weights` with the residual ionosphere error
+        (half the modelled delay) as extra variance when ``iono``; ``"ura"``: the same
+        plus the square of each ephemeris' broadcast accuracy (URA / SISA, m): the
+        orbit and clock error, which does not shrink at high elevation (RTKLIB weights
+        this way); None: equal weights.
+    code : str or dict, optional
+        Code observable(s), see :func:`prepare_epochs` (RINEX 2 default ``"C1"``; RINEX 3
+        ``{"G": "C1C", "C": "C2I", "E": "C1X"}``).
     sagnac : bool, default True
+    systems : str, optional
+        ``"G"`` (default), ``"C"``, ``"E"``, ``"GC"``, ``"GE"``, ``"GEC"``, …
+    raim : bool, default False
+        Receiver autonomous integrity monitoring across all systems: where an epoch
+        fails the χ² test of the residuals (``σ = raim_sigma`` m, false-alarm
+        probability ``alpha``) and has redundancy to spare, the one satellite (of any
+        system) whose removal passes the test is excluded (``.raim_excluded``).
 
     Returns
     -------
     PositionSolutions
-        ``.times``, ``.positions`` (M, 3) ECEF, ``.clock_bias``, ``.dop``, ``.n_sats``, …
+        ``.times``, ``.positions`` (M, 3) ECEF, ``.clock_bias``, ``.isb``, ``.dop``, ``.n_sats``, …
 
     Examples
     --------
@@ -1307,9 +1778,18 @@ def single_point_positions(obs_path, nav_path, *, iono: bool = True, tropo: bool
     >>> sol = single_point_positions(ds.obs["0759"], ds.nav["0759"])
     >>> sol.positions.shape, int(sol.n_sats[0]), bool(np.median(sol.errors_3d()) < 1.0)
     ((120, 3), 7, True)
+
+    GPS, Galileo and BeiDou together on a RINEX 3 file:
+
+    >>> tl = datasets.load_tlse_2022()
+    >>> sol = single_point_positions(tl.obs, tl.nav, systems="GEC")
+    >>> sol.system_order, sol.isb.shape, int(np.median(sol.n_sats)), bool(np.median(sol.errors_3d(tl.reference_position)) < 2.0)
+    ('GEC', (120, 2), 18, True)
     """
     _check_weights_mask(weights, elevation_mask_deg)
-    ep = prepare_epochs(obs_path, nav_path, code=code)
+    obs_ = _as_obs(obs_path)
+    order = _parse_systems(systems, obs_)
+    ep = prepare_epochs(obs_, nav_path, code=code, systems=order)
     if iono and not (np.isfinite(ep.alpha).all() and np.isfinite(ep.beta).all()):
         raise ValueError("the navigation file has no ION ALPHA / ION BETA: call with iono=False")
     tow = ep.tow[:, None]
@@ -1318,20 +1798,85 @@ def single_point_positions(obs_path, nav_path, *, iono: bool = True, tropo: bool
         c = np.zeros(az.shape)
         var = None
         if iono:
-            di = klobuchar(ep.alpha, ep.beta, llh[:, :1], llh[:, 1:2], az, el, tow)
+            di = _iono_delays(ep, llh, az, el, tow)
             c = c + di
             var = (0.5 * di) ** 2
         if tropo:
             c = c + saastamoinen(llh[:, :1], llh[:, 2:3], el)
         return c, var
 
-    pos, clk, d, mask, res, az, el, its = _solve_epochs(ep, corr, elevation_mask_deg=elevation_mask_deg,
-                                                        weights=weights, sagnac=sagnac)
+    pos, clk, d, mask, res, az, el, its, ex = _solve_epochs(ep, corr, elevation_mask_deg=elevation_mask_deg,
+                                                            weights=weights, sagnac=sagnac, systems=order)
+    isb_out = ex["isb"]
+    n_unk = _n_unknowns(mask, ex["isb_cols"])
+    dof = mask.sum(axis=1) - n_unk
+    chi2 = np.where(dof > 0, np.nansum(np.where(mask, res, 0.0) ** 2, axis=1) / raim_sigma**2, np.nan)
+    excluded = [[] for _ in ep.tow]
+    if raim:
+        pos, clk, isb_out, d, mask, res, chi2, excluded = _raim_batch(
+            ep, ex, pos, clk, isb_out, d, mask, res, chi2, dof, az, el, raim_sigma, alpha, sagnac)
     return PositionSolutions(station=ep.station, week=ep.week, times=ep.tow, positions=pos, clock_bias=clk,
                              dop=d, n_sats=mask.sum(axis=1), residuals=res, elevation=el, azimuth=az,
                              used=mask, prns=ep.prns, iterations=its, reference_position=ep.reference_position,
-                             options=dict(method="spp", iono=iono, tropo=tropo, code=code,
-                                          elevation_mask_deg=elevation_mask_deg, weights=weights))
+                             options=dict(method="spp", iono=iono, tropo=tropo, code=ep.code, codes=ep.codes,
+                                          elevation_mask_deg=elevation_mask_deg, weights=weights, systems=order,
+                                          raim=raim),
+                             sats=ep.sats, systems=ep.systems, system_order=order, isb=isb_out,
+                             raim_excluded=excluded, chi2=chi2)
+
+
+def _raim_batch(ep, ex, pos, clk, isb_out, d, mask, res, chi2, dof, az, el, sigma, alpha, sagnac):
+    """Exclude, in each epoch failing the χ² test, the one satellite whose removal passes it (vectorised).
+
+    Every (failing epoch, candidate satellite) pair is one row of a batch solved
+    together, with the corrected pseudoranges and weights of the final fix.
+    """
+    thr = np.array([_chi2_threshold(int(k), alpha) if k > 0 else np.nan for k in dof])
+    # one satellite out still leaves at least one degree of freedom
+    fail = np.flatnonzero((dof >= 2) & (chi2 > thr))
+    excluded = [[] for _ in ep.tow]
+    if fail.size == 0:
+        return pos, clk, isb_out, d, mask, res, chi2, excluded
+    isb = ex["isb_cols"]
+    rows_m, rows_s = [], []
+    for m in fail:
+        for s_ in np.flatnonzero(mask[m]):
+            rows_m.append(m)
+            rows_s.append(s_)
+    rows_m, rows_s = np.array(rows_m), np.array(rows_s)
+    w = ex["weights"][rows_m].copy()
+    w[np.arange(len(rows_m)), rows_s] = 0.0
+    mk = mask[rows_m].copy()
+    mk[np.arange(len(rows_m)), rows_s] = False
+    sat, rho, x0 = ex["sat"][rows_m], ex["rho"][rows_m], ex["x"][rows_m]
+    ok = mk.sum(axis=1) >= _n_unknowns(mk, isb)
+    x, _, conv = _gn_batch(sat, rho, w, x0, ok, sagnac=sagnac, max_iter=10, tol=1e-4, isb=isb)
+    r = np.linalg.norm(sat - x[:, None, :3], axis=-1)
+    _, r, v, u = _gn_step(sat, rho, w, x, r, np.zeros(len(x), bool), sagnac, isb)
+    c2 = np.sum(np.where(mk, v, 0.0) ** 2, axis=1) / sigma**2
+    dof2 = mk.sum(axis=1) - _n_unknowns(mk, isb)
+    thr2 = np.array([_chi2_threshold(int(k), alpha) if k > 0 else np.nan for k in dof2])
+    good = ok & conv & (c2 <= thr2)
+    pos, clk, isb_out, mask, res, chi2 = pos.copy(), clk.copy(), isb_out.copy(), mask.copy(), res.copy(), chi2.copy()
+    dop_arr = np.stack([d.gdop, d.pdop, d.hdop, d.vdop, d.tdop], axis=-1)
+    for m in fail:
+        cand = np.flatnonzero((rows_m == m) & good)
+        if cand.size == 0:
+            continue
+        best = cand[np.argmin(c2[cand])]
+        pos[m], clk[m] = x[best, :3], x[best, 3]
+        if isb is not None:
+            isb_out[m] = np.where(((mk[best] * 1.0) @ isb) > 0, x[best, 4:], np.nan)
+        mask[m] = mk[best]
+        res[m] = np.where(mk[best], v[best], np.nan)
+        chi2[m] = c2[best]
+        excluded[m] = [str(ep.sats[rows_s[best]])]
+        llh = ecef_to_geodetic(x[best, :3])
+        R = enu_matrix(llh[0], llh[1])
+        dd, _ = _dop_from_unit(u[best] @ R.T, mk[best] * 1.0, isb)
+        dop_arr[m] = dd.as_array()
+    d = DOP(*(dop_arr[:, k] for k in range(5)))
+    return pos, clk, isb_out, d, mask, res, chi2, excluded
 
 
 # ---- DGPS ------------------------------------------------------------------------------------------------
@@ -1359,6 +1904,7 @@ class PseudorangeCorrections:
     base_position: np.ndarray
     iono: bool
     tropo: bool
+    sats: np.ndarray = None
 
 
 def pseudorange_corrections(base_obs, nav, base_position=None, *, elevation_mask_deg: float = 5.0,
@@ -1407,7 +1953,8 @@ def pseudorange_corrections(base_obs, nav, base_position=None, *, elevation_mask
         wgt = np.where(np.isfinite(prc), elevation_weights(el), 0.0)
         clock = -np.nansum(np.nan_to_num(prc) * wgt, axis=1) / wgt.sum(axis=1)
     return PseudorangeCorrections(station=ep.station, week=ep.week, times=ep.tow, prns=ep.prns, prc=prc,
-                                  clock=clock, elevation=el, base_position=pos, iono=iono, tropo=tropo)
+                                  clock=clock, elevation=el, base_position=pos, iono=iono, tropo=tropo,
+                                  sats=ep.sats)
 
 
 def dgps_positions(rover_obs, base_obs, nav, *, base_position=None, elevation_mask_deg: float = 15.0,
@@ -1454,9 +2001,9 @@ def dgps_positions(rover_obs, base_obs, nav, *, base_position=None, elevation_ma
     if not has_base.any():
         raise ValueError(f"no epoch of the base {prc.station} is within {max_time_offset} s of an epoch of the "
                          f"rover {ep.station}: are the two files from the same session?")
-    col = {p: k for k, p in enumerate(prc.prns)}
+    col = {p: k for k, p in enumerate(_sat_ids(prc.prns) if prc.sats is None else prc.sats)}
     prc_r = np.full(ep.pseudorange.shape, np.nan)
-    for s, p in enumerate(ep.prns):
+    for s, p in enumerate(ep.sats):
         if p in col:
             prc_r[:, s] = np.where(has_base, prc.prc[j, col[p]], np.nan)
     ep.pseudorange = ep.pseudorange + prc_r         # NaN where the base has no correction
@@ -1470,8 +2017,8 @@ def dgps_positions(rover_obs, base_obs, nav, *, base_position=None, elevation_ma
             c = c + klobuchar(ep.alpha, ep.beta, llh[:, :1], llh[:, 1:2], az, el, tow)
         return c, None
 
-    pos, clk, d, mask, res, az, el, its = _solve_epochs(ep, corr, elevation_mask_deg=elevation_mask_deg,
-                                                        weights=weights)
+    pos, clk, d, mask, res, az, el, its, _ = _solve_epochs(ep, corr, elevation_mask_deg=elevation_mask_deg,
+                                                           weights=weights)
     return PositionSolutions(station=ep.station, week=ep.week, times=ep.tow, positions=pos, clock_bias=clk,
                              dop=d, n_sats=mask.sum(axis=1), residuals=res, elevation=el, azimuth=az,
                              used=mask, prns=ep.prns, iterations=its, reference_position=ep.reference_position,
