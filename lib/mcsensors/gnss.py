@@ -462,8 +462,11 @@ class PositionFix:
         ``alpha`` for ``N − 4`` degrees of freedom (NaN when ``N = 4``: no redundancy).
     chi2_ok : bool
         True if the residuals are consistent with the assumed noise.
-    covariance : ndarray, shape (4, 4)
-        ``(H^T W H)^{-1}`` of ``[x, y, z, b]`` (m²), with ``W`` the weights (``1/σ²``).
+    covariance : ndarray, shape (4, 4) or (4 + G − 1, 4 + G − 1)
+        ``(H^T W H)^{-1}`` of ``[x, y, z, b]`` (m²) (and the inter-system biases), with ``W``
+        the weights (``1/σ²``).
+    isb : dict
+        With ``systems``: the inter-system bias of each further system (m), ``{"C": 12.3}``.
     """
 
     position: np.ndarray
@@ -477,6 +480,7 @@ class PositionFix:
     chi2_threshold: float = float("nan")
     chi2_ok: bool = True
     covariance: np.ndarray | None = None
+    isb: dict = field(default_factory=dict)
 
 
 def elevation_weights(elevation, a: float = 0.3, b: float = 0.3, iono=None, iono_fraction: float = 0.5):
@@ -573,19 +577,29 @@ def _chi2_threshold(dof: int, alpha: float) -> float:
     return float(chdtri(dof, alpha)) if dof > 0 else float("nan")
 
 
-def _gn_single(sat, rho, w, x, *, sagnac, fixed, max_iter, tol):
+def _gn_single(sat, rho, w, x, *, sagnac, fixed, max_iter, tol, isb=None):
     """Gauss–Newton for one epoch (the lean path of :func:`solve_position`).
 
-    Returns x (4,), residuals (N,), unit vectors (N, 3) to the (rotated) satellites,
+    ``isb`` (N, G − 1): indicator columns of inter-system biases (``x[4:]``); a system
+    without a used satellite gets the constraint that its bias stays put.
+    Returns x (4 + G − 1,), residuals (N,), unit vectors (N, 3) to the (rotated) satellites,
     iterations, converged, condition number of the normal matrix.
     """
     x = x.copy()
-    n_par = 3 if fixed else 4
+    nb = 0 if isb is None else isb.shape[1]
+    cols = np.array([0, 1, 2] + ([] if fixed else [3]) + list(range(4, 4 + nb)))
     it, ok, cond = 0, False, np.inf
-    H = np.ones((len(sat), 4))
+    H = np.ones((len(sat), 4 + nb))
+    if nb:
+        H[:, 4:] = isb
+        empty = ((w > 0)[:, None] * isb).sum(axis=0) == 0
     sx, sy = sat[:, 0], sat[:, 1]
     d = sat - x[:3]
     r = np.sqrt(np.einsum("ij,ij->i", d, d))
+
+    def model_clock(x):
+        return x[3] + (isb @ x[4:] if nb else 0.0)
+
     for it in range(1, max_iter + 1):
         d = sat - x[:3]
         if sagnac:   # Earth rotation during the flight time of the previous range estimate
@@ -595,17 +609,22 @@ def _gn_single(sat, rho, w, x, *, sagnac, fixed, max_iter, tol):
             d[:, 1] = c * sy - s_ * sx - x[1]
         r = np.sqrt(np.einsum("ij,ij->i", d, d))
         H[:, :3] = -d / r[:, None]
-        v = rho - r - x[3]
-        Hn = H[:, :n_par]
+        v = rho - r - model_clock(x)
+        Hn = H[:, cols]
         Hw = Hn * w[:, None]
         N = Hw.T @ Hn
+        g = Hw.T @ v
+        if nb and empty.any():
+            k = np.flatnonzero(empty) + len(cols) - nb
+            N[k, k] += 1.0
+            g[k] -= x[4:][empty]
         try:
-            dx = np.linalg.solve(N, Hw.T @ v)
+            dx = np.linalg.solve(N, g)
         except np.linalg.LinAlgError:
             return x, v, -H[:, :3], it, False, np.inf
         if not np.isfinite(dx).all():
             return x, v, -H[:, :3], it, False, np.inf
-        x[:n_par] += dx
+        x[cols] += dx
         if np.sqrt(dx @ dx) < tol:
             ok = True
             break
@@ -618,14 +637,18 @@ def _gn_single(sat, rho, w, x, *, sagnac, fixed, max_iter, tol):
             r = np.sqrt(np.einsum("ij,ij->i", d, d))
     u = d / r[:, None]
     H[:, :3] = -u
-    Hn = H[:, :n_par] * (w > 0)[:, None]
-    cond = float(np.linalg.cond(Hn.T @ Hn))
-    return x, rho - r - x[3], u, it, ok, cond
+    Hn = H[:, cols] * (w > 0)[:, None]
+    NN = Hn.T @ Hn
+    if nb and empty.any():
+        k = np.flatnonzero(empty) + len(cols) - nb
+        NN[k, k] += 1.0
+    cond = float(np.linalg.cond(NN))
+    return x, rho - r - model_clock(x), u, it, ok, cond
 
 
 def solve_position(sat_pos, pseudoranges, x0=None, weights=None, *, sagnac: bool = True, clock_bias=None,
                    sigma: float = 3.0, raim: bool = False, alpha: float = 1e-3, max_iter: int = 20,
-                   tol: float = 1e-4, warn_gdop: float = 20.0) -> PositionFix:
+                   tol: float = 1e-4, warn_gdop: float = 20.0, systems=None) -> PositionFix:
     """The least-squares fix: receiver position and clock from ≥ 4 pseudoranges (Gauss–Newton).
 
     Solves ``ρ_k = ‖R_z(ω_e τ_k) p_{s,k} − p_r‖ + b`` for ``p_r`` and ``b`` by
@@ -661,6 +684,10 @@ def solve_position(sat_pos, pseudoranges, x0=None, weights=None, *, sagnac: bool
         Iteration limit and step size (m) at which to stop.
     warn_gdop : float
         Warn (:class:`PoorGeometryWarning`) if GDOP exceeds this.
+    systems : array_like of str, shape (N,), optional
+        The system of each satellite (``"G"``, ``"C"``, ``"E"``, …). With more than one,
+        one inter-system bias per further system (in order of first appearance) is
+        estimated beside the clock, and RAIM may exclude a satellite of any system.
 
     Returns
     -------
@@ -683,6 +710,13 @@ def solve_position(sat_pos, pseudoranges, x0=None, weights=None, *, sagnac: bool
     >>> fix = solve_position(sats, rho)
     >>> np.round(fix.position - truth, 6) + 0.0, round(fix.clock_bias, 6), fix.iterations
     (array([0., 0., 0.]), 3000.0, 6)
+
+    Two systems whose pseudoranges differ by an inter-system bias of 15 m:
+
+    >>> sys_ = np.array(list("GGGGCCCC"))
+    >>> fix = solve_position(sats, rho + np.where(sys_ == "C", 15.0, 0.0), systems=sys_)
+    >>> round(fix.isb["C"], 6), bool(np.allclose(fix.position, truth, atol=1e-6))
+    (15.0, True)
     """
     sat = _rows3(sat_pos, "sat_pos")
     rho = np.asarray(pseudoranges, dtype=float)
@@ -717,10 +751,28 @@ def solve_position(sat_pos, pseudoranges, x0=None, weights=None, *, sagnac: bool
         x[:len(x0)] = x0
     if clock_bias is not None:
         x[3] = float(clock_bias)
+    isb, order = None, ""
+    if systems is not None:
+        sy = np.asarray(systems).astype(str)
+        if sy.shape != (n,):
+            raise ValueError(f"systems must give one system letter per satellite, shape ({n},), got {sy.shape}")
+        order = "".join(dict.fromkeys(sy.tolist()))
+        if len(order) > 1:
+            isb = _isb_columns(np.array([order.index(c) for c in sy]), n)
+            x = np.r_[x, np.zeros(len(order) - 1)]
+            need += len(order) - 1
+            if n < need:
+                raise ValueError(f"a fix with {len(order)} systems needs at least {need} satellites (position, "
+                                 f"clock and {len(order) - 1} inter-system bias(es)), got {n}")
+    fixed = clock_bias is not None
+
+    def finish(u, xs, v, iters, used, wv):
+        return _finish_fix(u, xs, v, iters, used, wv, alpha, fixed, isb, order)
 
     def run(mask, x_init, wv):
         xs, v, u, it, ok, cond = _gn_single(sat[mask], rho[mask], wv[mask], x_init, sagnac=sagnac,
-                                            fixed=clock_bias is not None, max_iter=max_iter, tol=tol)
+                                            fixed=fixed, max_iter=max_iter, tol=tol,
+                                            isb=None if isb is None else isb[mask])
         vv = np.full(n, np.nan)
         vv[mask] = v
         uu = np.full((n, 3), np.nan)
@@ -742,9 +794,9 @@ def solve_position(sat_pos, pseudoranges, x0=None, weights=None, *, sagnac: bool
     if not ok:
         raise ValueError(f"Gauss-Newton did not converge in {max_iter} iterations (last step above {tol} m); "
                          "check that the pseudoranges match the satellites and are corrected")
-    fix = _finish_fix(u, xs, v, iters, used, w, alpha, clock_bias is not None)
+    fix = finish(u, xs, v, iters, used, w)
     if raim and not fix.chi2_ok:
-        fix = _raim(fix, xs, w, run, alpha, clock_bias is not None)
+        fix = _raim(fix, xs, w, run, finish, need)
     if fix.dop.gdop > warn_gdop:
         warnings.warn(f"poor satellite geometry: {fix.dop}; the fix is valid but its errors are amplified",
                       PoorGeometryWarning, stacklevel=2)
@@ -761,36 +813,42 @@ def _fix_dop(sat, x, used, sagnac):
     return _dop_from_unit(u)[0]
 
 
-def _finish_fix(u, xs, v, iters, used, w, alpha, fixed):
+def _finish_fix(u, xs, v, iters, used, w, alpha, fixed, isb=None, order=""):
     """Covariance, DOP and the chi-square test of a converged fix (``u``: unit vectors, NaN if unused)."""
-    n_par = 3 if fixed else 4
+    nb = 0 if isb is None else isb.shape[1]
+    present = np.ones(nb, bool) if not nb else isb[used].sum(axis=0) > 0
+    n_par = (3 if fixed else 4) + int(present.sum())
     dof = int(used.sum()) - n_par
     chi2 = float(np.sum(w[used] * v[used] ** 2))
     thr = _chi2_threshold(dof, alpha)
     G = np.c_[-u[used], np.ones(int(used.sum()))]
-    Hn = G[:, :n_par]
-    cov = np.zeros((4, 4))
-    cov[:n_par, :n_par] = np.linalg.inv((Hn * w[used, None]).T @ Hn)
+    if nb:
+        G = np.c_[G, isb[used][:, present]]
+    cols = [0, 1, 2] + ([] if fixed else [3]) + list(range(4, 4 + int(present.sum())))
+    Hn = G[:, cols]
+    full = [0, 1, 2] + ([] if fixed else [3]) + [4 + j for j in np.flatnonzero(present)]
+    cov = np.zeros((4 + nb, 4 + nb))
+    cov[np.ix_(full, full)] = np.linalg.inv((Hn * w[used, None]).T @ Hn)
     # DOP of the unknowns actually estimated: with the clock given, TDOP = 0 and GDOP = PDOP
-    GG = G[:, :n_par].T @ G[:, :n_par]
+    GG = Hn.T @ Hn
     if np.linalg.cond(GG) > 1e12:
         d = DOP(*([float("inf")] * 5))
     else:
         Q = np.linalg.inv(GG)
         R = _enu_matrix_of(xs[:3]) if np.linalg.norm(xs[:3]) > 1e6 else np.eye(3)
         qp = np.maximum(np.einsum("ij,jk,ik->i", R, Q[:3, :3], R), 0.0)   # diag(R Q_pp R^T): E, N, U
-        qt = max(Q[3, 3], 0.0) if n_par == 4 else 0.0
+        qt = max(Q[3, 3], 0.0) if not fixed else 0.0
         d = DOP(gdop=float(np.sqrt(qp.sum() + qt)), pdop=float(np.sqrt(qp.sum())),
                 hdop=float(np.sqrt(qp[0] + qp[1])), vdop=float(np.sqrt(qp[2])), tdop=float(np.sqrt(qt)))
     res = np.where(used, v, np.nan)
+    isb_d = {order[1 + j]: (float(xs[4 + j]) if present[j] else float("nan")) for j in range(nb)}
     return PositionFix(position=xs[:3].copy(), clock_bias=float(xs[3]), dop=d, residuals=res, iterations=iters,
                        used=used.copy(), chi2=chi2, chi2_threshold=thr, chi2_ok=bool(dof <= 0 or chi2 <= thr),
-                       covariance=cov)
+                       covariance=cov, isb=isb_d)
 
 
-def _raim(fix, xs, w, run, alpha, fixed):
+def _raim(fix, xs, w, run, finish, n_par):
     n = len(fix.used)
-    n_par = 3 if fixed else 4
     if n - 1 < n_par + 2:
         warnings.warn(f"the chi-square test fails (chi2 = {fix.chi2:.1f} > {fix.chi2_threshold:.1f}) but "
                       f"{n} satellites are too few to tell which one is faulty (need {n_par + 3})",
@@ -803,7 +861,7 @@ def _raim(fix, xs, w, run, alpha, fixed):
         xk, vk, uk, itk, okk, condk = run(mask, xs, w)
         if not okk or not (condk < 1e12):
             continue
-        f = _finish_fix(uk, xk, vk, fix.iterations + itk, mask, w, alpha, fixed)
+        f = finish(uk, xk, vk, fix.iterations + itk, mask, w)
         if best is None or f.chi2 < best.chi2:
             best = f
             best.excluded = [k]
@@ -1191,6 +1249,152 @@ def satellite_position_clock(nav: BroadcastEphemerides, prn, t, *, tgd: bool = T
         p, c_ = _kepler(nav, idx[ok], tt, gd[ok] if tgd else False)
         pos[ok], clk[ok] = p, c_
     return pos, clk
+
+
+# ---- broadcast against precise orbits ------------------------------------------------------------
+
+#: SISRE weights (w_R, w_AC²) of the radial and the along/cross-track errors, by system
+#: (Montenbruck, Steigenberger, Hauschild 2015, for MEO satellites; BeiDou GEO/IGSO: 0.99, 1/126).
+SISRE_WEIGHTS = {"G": (0.98, 1 / 49), "C": (0.98, 1 / 54), "E": (0.98, 1 / 61)}
+
+
+@dataclass
+class OrbitErrors:
+    """Broadcast minus precise satellite orbits and clocks, in the satellite's radial / along / cross frame.
+
+    Arrays are ``(M, S)`` for the ``M`` times ``tow`` and the ``S`` satellites ``sats``,
+    in metres: ``radial``, ``along``, ``cross`` (broadcast − precise position);
+    ``clock`` ``c (δt_brdc − δt_precise)`` shifted in each epoch so that the median over
+    satellites of ``w_R ΔR − c Δt`` is zero (what is common to all satellites, IGS time
+    against GPS time and the mean phase-centre offset, goes into a user's clock estimate); ``orbit_3d`` the length of the position difference; ``sisre`` the
+    signal-in-space range error ``√((w_R ΔR − c Δt)² + w_AC² (ΔA² + ΔC²))``: what a user's
+    pseudorange inherits, averaged over the Earth. NaN where either source has nothing.
+
+    Note: broadcast GPS orbits are for the antenna phase centre, IGS orbits for the
+    centre of mass (the difference, up to about a metre radially, is not removed:
+    no ANTEX file ships with the data); broadcast and IGS clocks both refer to the
+    ionosphere-free P1/P2 combination, so no group delay is applied.
+    """
+
+    sats: np.ndarray
+    week: int
+    tow: np.ndarray
+    radial: np.ndarray
+    along: np.ndarray
+    cross: np.ndarray
+    clock: np.ndarray
+    orbit_3d: np.ndarray
+    sisre: np.ndarray
+
+    def table(self) -> str:
+        """One line per satellite: RMS of radial, along, cross, 3-D orbit, clock and SISRE (m)."""
+        def rms(a):
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)
+                return np.sqrt(np.nanmean(a * a, axis=0))
+
+        cols = [rms(self.radial), rms(self.along), rms(self.cross), rms(self.orbit_3d), rms(self.clock),
+                rms(self.sisre)]
+        out = ["sat   radial  along  cross   3-D  clock  SISRE   (RMS, m)"]
+        for j, sat in enumerate(self.sats):
+            if np.isfinite(cols[0][j]):
+                out.append(f"{sat}  " + "  ".join(f"{c[j]:5.2f}" for c in cols))
+        allc = [float(np.sqrt(np.nanmean(a * a))) for a in (self.radial, self.along, self.cross, self.orbit_3d,
+                                                            self.clock, self.sisre)]
+        out.append("all  " + "  ".join(f"{c:5.2f}" for c in allc))
+        return "\n".join(out)
+
+
+def _lagrange(x: np.ndarray, y: np.ndarray, t: np.ndarray, order: int = 10) -> np.ndarray:
+    """Lagrange interpolation of ``y`` (N, ...) sampled at increasing ``x`` (N,) at times ``t``, ``order + 1`` points."""
+    out = np.full((len(t),) + y.shape[1:], np.nan)
+    n = len(x)
+    k = min(order + 1, n)
+    for i, ti in enumerate(t):
+        if not x[0] <= ti <= x[-1]:
+            continue
+        j0 = int(np.clip(np.searchsorted(x, ti) - k // 2, 0, n - k))
+        xs, ys = x[j0:j0 + k], y[j0:j0 + k]
+        w = np.ones(k)
+        for a in range(k):
+            for b in range(k):
+                if a != b:
+                    w[a] *= (ti - xs[b]) / (xs[a] - xs[b])
+        out[i] = np.tensordot(w, ys, axes=(0, 0))
+    return out
+
+
+def broadcast_orbit_errors(nav, sp3, times=None, *, sats=None) -> OrbitErrors:
+    """Compare broadcast-ephemeris orbits and clocks with precise ones (SP3), satellite by satellite.
+
+    Parameters
+    ----------
+    nav : path or BroadcastEphemerides
+    sp3 : path or PreciseOrbits
+    times : array_like, optional
+        GPS seconds of week ``nav.week`` (default: the SP3 epochs). The precise
+        orbit is interpolated (Lagrange, 11 points) and its clock linearly.
+    sats : list of str, optional
+        Default: every satellite of the SP3 file that the navigation file has.
+
+    Returns
+    -------
+    OrbitErrors
+
+    Examples
+    --------
+    >>> from mcsensors import datasets
+    >>> tl = datasets.load_tlse_2022()
+    >>> err = broadcast_orbit_errors(tl.nav, tl.sp3, 518400.0 + np.arange(0, 3600.0, 300.0))
+    >>> err.radial.shape, bool(0.3 < np.sqrt(np.nanmean(err.sisre ** 2)) < 2.0)
+    ((12, 32), True)
+    """
+    nav = _as_nav(nav)
+    sp3 = sp3 if isinstance(sp3, PreciseOrbits) else read_sp3(sp3)
+    tp = sp3.tow + (sp3.week - nav.week) * SECONDS_PER_WEEK
+    t = tp.copy() if times is None else np.atleast_1d(np.asarray(times, float))
+    if sats is None:
+        sats = [x for x in sp3.sats if x in set(nav.sat.tolist())]
+    sats = np.asarray(sats, dtype="<U3")
+    col = {x: j for j, x in enumerate(sp3.sats)}
+    missing = [x for x in sats if x not in col]
+    if missing:
+        raise ValueError(f"{Path(sp3.path).name} has no {', '.join(missing)}; it has {', '.join(sp3.sats)}")
+    M, S = len(t), len(sats)
+    out = {k: np.full((M, S), np.nan) for k in ("radial", "along", "cross", "clock", "orbit_3d")}
+    for j, x in enumerate(sats):
+        pp = _lagrange(tp, sp3.positions[:, col[x]], t)
+        cp = np.interp(t, tp, sp3.clocks[:, col[x]], left=np.nan, right=np.nan)
+        idx = _select_ephemeris(nav, [x], t)
+        ok = (idx >= 0) & np.isfinite(pp).all(axis=1)
+        if not ok.any():
+            continue
+        k = idx[ok]
+        pb, _ = _kepler(nav, k, t[ok], tgd=False)
+        p1, _ = _kepler(nav, k, t[ok] + 0.5, tgd=False)
+        p0, _ = _kepler(nav, k, t[ok] - 0.5, tgd=False)
+        vel = p1 - p0
+        dtc = t[ok] - nav.toc[k]
+        cb = nav.af0[k] + nav.af1[k] * dtc + nav.af2[k] * dtc * dtc      # no relativity (IGS convention)
+        d = pb - pp[ok]
+        er = pp[ok] / np.linalg.norm(pp[ok], axis=1, keepdims=True)
+        ec = np.cross(pp[ok], vel)
+        ec /= np.linalg.norm(ec, axis=1, keepdims=True)
+        ea = np.cross(ec, er)
+        out["radial"][ok, j] = np.einsum("ij,ij->i", d, er)
+        out["along"][ok, j] = np.einsum("ij,ij->i", d, ea)
+        out["cross"][ok, j] = np.einsum("ij,ij->i", d, ec)
+        out["orbit_3d"][ok, j] = np.linalg.norm(d, axis=1)
+        out["clock"][ok, j] = C * (cb - cp[ok])
+    wr = np.array([SISRE_WEIGHTS.get(x[0], (0.98, 1 / 49))[0] for x in sats])
+    wac = np.array([SISRE_WEIGHTS.get(x[0], (0.98, 1 / 49))[1] for x in sats])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        # the part common to all satellites (reference time scales, the mean radial offset of the
+        # phase centres) goes into every user's clock estimate: remove it from the clocks
+        out["clock"] += np.nanmedian(wr * out["radial"] - out["clock"], axis=1, keepdims=True)
+    sisre = np.sqrt((wr * out["radial"] - out["clock"]) ** 2 + wac * (out["along"] ** 2 + out["cross"] ** 2))
+    return OrbitErrors(sats=sats, week=nav.week, tow=t, sisre=sisre, **out)
 
 
 # ---- atmosphere ---------------------------------------------------------------------------------------
