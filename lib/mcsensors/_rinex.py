@@ -636,8 +636,11 @@ def _read_nav3(path: Path, text: str) -> BroadcastEphemerides:
                     and parts[2] in ("LNAV", "D1", "D2", "INAV", "FNAV"):
                 recs.append(_nav_record(lines[i + 1:j]))
             elif parts[:1] == ["ION"] and len(parts) >= 3 and parts[2] in ("LNAV", "D1", "D2"):
-                body = " ".join(ln[23:] if k == 0 else ln for k, ln in enumerate(lines[i + 1:j]))
-                vals = np.array([_f(v) for v in body.replace("D", "E").split()][:8])
+                blk = lines[i + 1:j]
+                vals = [_f(blk[0][23 + 19 * k:42 + 19 * k]) for k in range(3)] if blk else []
+                for ln in blk[1:]:
+                    vals += [_f(ln[4 + 19 * k:23 + 19 * k]) for k in range(4)]
+                vals = np.array(vals[:8])
                 if vals.size == 8 and parts[1][0] == "G" and np.isnan(alpha).all():
                     alpha, beta = vals[:4], vals[4:]
                 elif vals.size == 8 and parts[1][0] == "C" and bds_first is None:

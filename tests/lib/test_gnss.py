@@ -670,3 +670,407 @@ def test_obs_reader_continuation_lines_and_events(tmp_path):
         g = georinex.load(path)
     for t in types:
         assert np.allclose(g[t].values, o[t], equal_nan=True, atol=1e-9)
+
+
+# ---- RINEX 3, BeiDou, Galileo, multi-GNSS (IGS station TLSE, real data) --------------------------------
+
+TL = datasets.load_tlse_2022()
+COMBOS = ("G", "C", "GC", "GE", "GEC")
+
+
+@pytest.fixture(scope="module")
+def obs3():
+    return gnss.read_rinex_obs(TL.obs)
+
+
+@pytest.fixture(scope="module")
+def nav3():
+    return gnss.read_rinex_nav(TL.nav)
+
+
+@pytest.fixture(scope="module")
+def sp3():
+    return gnss.read_sp3(TL.sp3)
+
+
+def _nav3_text():
+    from mcsensors._rinex import read_text
+
+    return read_text(TL.nav)
+
+
+def _trimmed_nav3(tmp_path, hours=("00", "01")):
+    """The header and the records of the first hours of the day's mixed navigation file (a small file)."""
+    lines = _nav3_text().splitlines()
+    end = next(i for i, ln in enumerate(lines) if "END OF HEADER" in ln)
+    out = lines[:end + 1]
+    i = end + 1
+    while i < len(lines):
+        j = i + 1
+        while j < len(lines) and lines[j][:1] == " ":
+            j += 1
+        ln = lines[i]
+        if ln[0] in "GCE" and ln[4:14] == "2022 01 01" and ln[15:17] in hours:
+            out += lines[i:j]
+        i = j
+    p = tmp_path / "BRDC_trim.rnx"
+    p.write_text("\n".join(out) + "\n")
+    return p
+
+
+def test_rinex3_obs_reader_agrees_with_georinex(obs3):
+    import georinex
+
+    codes = ["C1C", "C2W", "C2I", "C7I", "C1X", "C5X"]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        g = georinex.load(TL.obs, use=["G", "C", "E"], meas=codes)
+    gsv = [str(v) for v in g.sv.values]
+    cols = [list(obs3.sats).index(s) for s in gsv]
+    assert sorted(gsv) == [s for s in obs3.sats if s[0] in "GCE"]
+    for c in codes:
+        assert np.allclose(g[c].values, obs3[c][:, cols], equal_nan=True, rtol=0, atol=1e-9), c
+        assert np.array_equal(np.isnan(g[c].values), np.isnan(obs3[c][:, cols]))
+    diff = (obs3.datetimes - g.time.values.astype("datetime64[ns]")).astype("int64")
+    assert np.all(diff == 0)                   # whole-second tags: georinex keeps them too
+    assert obs3.marker == "TLSE" and obs3.version == "3.05" and len(obs3.tow) == 120
+    assert obs3.antenna_delta_hen[0] == 1.053
+    assert obs3["C2I"][0, list(obs3.sats).index("C05")] == 39857654.125     # the file's first value, by hand
+
+
+def test_rinex3_nav_reader_agrees_with_georinex(tmp_path):
+    import georinex
+
+    p = _trimmed_nav3(tmp_path, hours=("00",))
+    ours = gnss.read_rinex_nav(p)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        g = georinex.load(p)
+    fields = {"sqrt_a": "sqrtA", "e": "Eccentricity", "m0": "M0", "omega0": "Omega0", "i0": "Io", "crs": "Crs",
+              "cuc": "Cuc", "af0": "SVclockBias", "af1": "SVclockDrift", "omega_dot": "OmegaDot", "idot": "IDOT"}
+    t0 = np.datetime64("1980-01-06", "ns") + np.timedelta64(ours.week * 7, "D")
+    checked = {c: 0 for c in "GCE"}
+    gtimes = ((g.time.values.astype("datetime64[ns]") - t0).astype("int64") / 1e9)
+    for j, sv in enumerate(g.sv.values):
+        sv = str(sv)[:3]                        # georinex names a second Galileo message E01_1
+        for i in np.flatnonzero(np.isfinite(g["sqrtA"].values[:, j])):
+            toc = gtimes[i] + (14.0 if sv[0] == "C" else 0.0)        # ours are on GPS time
+            k = np.flatnonzero((ours.sat == sv) & (np.abs(ours.toc - toc) < 1e-6))
+            assert k.size, (sv, toc)
+            for f_ours, f_g in fields.items():
+                assert np.any(getattr(ours, f_ours)[k] == g[f_g].values[i, j]), (sv, f_ours)
+            checked[sv[0]] += 1
+    assert min(checked.values()) > 10
+    # BeiDou: BDT + 14 s = GPS time, on toc and toe
+    k = np.flatnonzero(ours.sat == "C05")[0]
+    assert ours.toc[k] == 518414.0 and ours.toe[k] == 518414.0 and ours.toe_sow[k] == 518400.0
+    assert ours.tgd[k] == -5.0e-10 and ours.tgd2[k] == -9.2e-09         # TGD1, TGD2 by hand
+
+
+def test_nav3_header_coefficients(nav3):
+    assert np.allclose(nav3.alpha, [1.1176e-08, -7.4506e-09, -5.9605e-08, 1.1921e-07])
+    assert np.allclose(nav3.beta, [1.1674e05, -2.2938e05, -1.3107e05, 1.0486e06])
+    assert np.allclose(nav3.bds_alpha, [1.4901e-08, 7.4506e-09, -4.1723e-07, 7.1526e-07])     # BDSA, hour A
+    assert np.allclose(nav3.bds_beta, [1.1878e05, 3.1130e05, -3.6700e06, 3.6045e06])
+    assert np.allclose(nav3.bds_iono_hourly[1, :4], [1.5832e-08, -1.4901e-08, -2.3842e-07, 4.7684e-07])
+    assert np.allclose(nav3.gal_ai, [86.0, -0.23438, -0.0033875])
+    assert set(nav3.system.tolist()) == {"G", "C", "E"} and "R01" not in set(nav3.sat.tolist())
+    # Galileo: both messages kept, told apart by their data-source bits
+    e = nav3.system == "E"
+    assert ((nav3.data_source[e] & 2) != 0).any() and ((nav3.data_source[e] & 5) != 0).any()
+
+
+def test_compressed_and_plain_files_read_the_same(tmp_path):
+    import gzip
+    import zipfile
+
+    import hatanaka
+
+    text = gzip.decompress(TL.obs.read_bytes())
+    plain = tmp_path / "TLSE00FRA_R_20220010000_01H_30S_MO.rnx"
+    plain.write_bytes(text)
+    z = tmp_path / "obs.zip"
+    with zipfile.ZipFile(z, "w") as f:
+        f.writestr("TLSE.rnx", text)
+    crx = tmp_path / "TLSE00FRA_R_20220010000_01H_30S_MO.crx"
+    crx.write_bytes(hatanaka.rnx2crx(text))
+    ref = gnss.read_rinex_obs(TL.obs)
+    for p in (plain, z, crx):
+        o = gnss.read_rinex_obs(p)
+        assert np.array_equal(o.sats, ref.sats) and np.array_equal(o.tow, ref.tow)
+        assert np.allclose(o["C2I"], ref["C2I"], equal_nan=True, atol=0)
+    gz2 = tmp_path / "07590920.05o.gz"                       # RINEX 2, gzip: the same as plain
+    gz2.write_bytes(gzip.compress(DS.obs["0759"].read_bytes()))
+    assert np.array_equal(gnss.read_rinex_obs(gz2)["C1"], gnss.read_rinex_obs(DS.obs["0759"])["C1"], equal_nan=True)
+
+
+def test_rinex4_navigation_records(tmp_path):
+    """RINEX 4 wraps each record in a '> EPH sat type' line; the records themselves are RINEX 3's."""
+    v3 = _trimmed_nav3(tmp_path, hours=("00",))
+    lines = v3.read_text().splitlines()
+    end = next(i for i, ln in enumerate(lines) if "END OF HEADER" in ln)
+    head = ["     4.01           N: GNSS NAV DATA    M: MIXED            RINEX VERSION / TYPE"] + \
+        [ln for ln in lines[1:end] if "IONOSPHERIC CORR" not in ln] + [lines[end]]
+    body = []
+    i = end + 1
+    while i < len(lines):
+        j = i + 1
+        while j < len(lines) and lines[j][:1] == " ":
+            j += 1
+        sat = lines[i][:3]
+        kind = {"G": "LNAV", "C": "D1", "E": "INAV"}[sat[0]]
+        body += [f"> EPH {sat} {kind}"] + lines[i:j]
+        i = j
+    body += ["> ION G01 LNAV", "    2022 01 01 00 00 00 1.117600000000E-08-7.450600000000E-09-5.960500000000E-08",
+             "     1.192100000000E-07 1.167400000000E+05-2.293800000000E+05-1.310700000000E+05",
+             "     1.048600000000E+06 0.000000000000E+00"]
+    p = tmp_path / "v4.rnx"
+    p.write_text("\n".join(head + body) + "\n")
+    a, b = gnss.read_rinex_nav(v3), gnss.read_rinex_nav(p)
+    assert b.version == "4.01" and len(a) == len(b) > 50
+    assert np.array_equal(a.sat, b.sat)
+    for f in ("toc", "toe", "sqrt_a", "m0", "af0", "tgd", "tgd2"):
+        assert np.array_equal(getattr(a, f), getattr(b, f), equal_nan=True), f
+    assert np.allclose(b.alpha, [1.1176e-08, -7.4506e-09, -5.9605e-08, 1.1921e-07])
+    assert np.allclose(b.beta, [1.1674e05, -2.2938e05, -1.3107e05, 1.0486e06])
+
+
+def test_rinex2_still_refuses_other_files(tmp_path):
+    p = tmp_path / "x.rnx"
+    p.write_text("     5.00           OBSERVATION DATA    M                   RINEX VERSION / TYPE\n")
+    with pytest.raises(ValueError, match="2.10/2.11, 3.0x and 4.0x"):
+        gnss.read_rinex_obs(p)
+    with pytest.raises(ValueError, match="not an observation file"):
+        gnss.read_rinex_obs(_trimmed_nav3(tmp_path))
+
+
+def test_observation_codes_default_choice_and_missing(obs3, nav3):
+    ep = gnss.prepare_epochs(obs3, nav3, systems="GEC")
+    assert ep.codes == {"G": "C1C", "E": "C1X", "C": "C2I"}
+    j = list(ep.sats).index("C05")
+    assert ep.pseudorange[0, j] == 39857654.125
+    ep7 = gnss.prepare_epochs(obs3, nav3, systems="C", code={"C": "C7I"})
+    assert ep7.codes == {"C": "C7I"} and ep7.frequencies[0] == 1207.14e6
+    k = list(ep7.sats).index("C05")
+    assert ep7.pseudorange[0, k] == obs3["C7I"][0, list(obs3.sats).index("C05")]
+    with pytest.raises(ValueError, match=r"no 'C1I' pseudoranges for BeiDou.*C2I, C6I, C7I"):
+        gnss.prepare_epochs(obs3, nav3, systems="GC", code={"C": "C1I"})
+    with pytest.raises(ValueError, match=r"no 'C1W'.*GPS.*C1C, C2W, C2X, C5X"):
+        gnss.single_point_positions(obs3, nav3, code="C1W")
+    with pytest.raises(ValueError, match="not supported"):
+        gnss.single_point_positions(obs3, nav3, systems="GR")
+    with pytest.raises(ValueError, match="no BeiDou observations"):
+        gnss.single_point_positions(DS.obs["0759"], DS.nav["0759"], systems="GC")
+
+
+# ---- BeiDou and Galileo orbits and clocks -------------------------------------------------------
+
+def test_bdt_is_gps_time_minus_14_s(nav3):
+    # the same instant: the C05 record's toc, 00:00:00 BDT, is 00:00:14 GPST
+    k = np.flatnonzero(nav3.sat == "C05")[0]
+    _, c_at_toc = gnss.satellite_position_clock(nav3, "C05", nav3.toc[k], tgd=False)
+    # at toc the clock polynomial is a_f0 (plus the small relativistic term)
+    assert abs(float(c_at_toc) - nav3.af0[k]) < 1e-9
+    assert gnss.BDT_MINUS_GPST == -14.0
+
+
+def test_bds_geo_rotation_keeps_c05_over_the_equator_and_fits_the_pseudoranges(obs3, nav3):
+    t = 518400.0 + np.arange(0.0, 3600.0, 300.0)
+    p, _ = gnss.satellite_position_clock(nav3, ["C05"] * len(t), t)
+    llh = gnss.ecef_to_geodetic(p)
+    assert np.all(np.abs(np.degrees(llh[:, 1]) - 58.75) < 0.2)          # C05's slot: 58.75 deg E
+    assert np.all(np.abs(np.degrees(llh[:, 0])) < 3.0)
+    assert np.ptp(np.linalg.norm(p, axis=1)) < 20e3                       # a geosynchronous orbit
+    # the same ephemeris taken as an ordinary (MEO/IGSO) orbit is thousands of km away
+    geo = gnss.is_bds_geo
+    try:
+        gnss.is_bds_geo = lambda s: np.zeros(np.shape(np.asarray(s)), bool)
+        q, _ = gnss.satellite_position_clock(nav3, ["C05"] * len(t), t)
+    finally:
+        gnss.is_bds_geo = geo
+    assert np.min(np.linalg.norm(p - q, axis=1)) > 1e6
+    # and at the station, C05's measured range agrees with the GEO position to metres
+    sol = gnss.single_point_positions(obs3, nav3, systems="GC", weights="ura")
+    j = list(sol.sats).index("C05")
+    assert sol.used[:, j].sum() > 100 and np.nanmax(np.abs(sol.residuals[:, j])) < 3.0
+
+
+def test_tgd1_is_needed_for_b1i(obs3, nav3):
+    with_tgd = gnss.single_point_positions(obs3, nav3, systems="C", weights="ura")
+    nav0 = dataclasses.replace(nav3, tgd=np.where(nav3.system == "C", 0.0, nav3.tgd))
+    without = gnss.single_point_positions(obs3, nav0, systems="C", weights="ura")
+    assert np.median(without.errors_3d()) > 2.5 * np.median(with_tgd.errors_3d())
+    assert np.sqrt(np.nanmean(with_tgd.residuals ** 2)) < 0.5 * np.sqrt(np.nanmean(without.residuals ** 2))
+
+
+@pytest.mark.parametrize("systems", ["C", "GE", "GEC"])
+def test_bds_and_galileo_orbits_agree_with_rtklib_epoch_by_epoch(obs3, nav3, systems):
+    # BeiDou and Galileo have no precise orbits in the data: the check is RTKLIB's own
+    # broadcast orbits and clocks (GEO rotation, BDT, TGD1, BGD in rnx2rtkp 2.4.3), through the
+    # fixes. Same models and weighting: the fixes agree to a decimetre, epoch by epoch.
+    sol = gnss.single_point_positions(obs3, nav3, systems=systems, weights="ura")
+    rtk = TL.rtklib[systems]
+    np.testing.assert_allclose(rtk.times, sol.times, atol=1e-6)
+    d = np.linalg.norm(sol.positions - rtk.positions, axis=1)
+    assert np.median(d) < 0.25 and np.max(d) < 0.8
+
+
+def test_bds_and_galileo_range_errors_are_at_the_published_level(obs3, nav3):
+    # Published broadcast signal-in-space range errors (Montenbruck et al. 2018, GPS Solutions 22:106):
+    # Galileo about 0.2-0.3 m, BeiDou-3 MEO about 0.5 m, BeiDou-2 GEO/IGSO 1-1.5 m. Here, at the
+    # station, each satellite's mean post-fit residual (orbit, clock and unmodelled delays together).
+    sol = gnss.single_point_positions(obs3, nav3, systems="GEC", weights="ura")
+    for c, bound in (("E", 2.0), ("C", 1.5)):
+        cols = np.flatnonzero((sol.systems == c) & (sol.used.sum(axis=0) > 40))
+        mean_res = np.nanmean(sol.residuals[:, cols], axis=0)
+        assert len(cols) >= 4 and np.max(np.abs(mean_res)) < bound and np.median(np.abs(mean_res)) < 0.7
+
+
+def test_bds_klobuchar_known_values():
+    a = [1.4901e-08, 7.4506e-09, -4.1723e-07, 7.1526e-07]
+    b = [1.1878e+05, 3.1130e+05, -3.6700e+06, 3.6045e+06]
+    lat, lon = np.radians(39.9), np.radians(116.4)
+    # zenith at night (local 02:00): the 5 ns floor, c * 5 ns
+    assert gnss.klobuchar_bds(a, b, lat, lon, 0.0, np.pi / 2, (2 - 7.76) % 24 * 3600.0) == pytest.approx(
+        gnss.C * 5e-9, rel=1e-12)
+    # zenith at 14:00 local: c (5 ns + A2(|phi|)) by hand from the ICD's polynomial
+    x = np.radians(39.9) / np.pi
+    a2 = sum(ai * x**i for i, ai in enumerate(a))
+    t_bdt = 14 * 3600.0 - np.degrees(lon) / 15 * 3600.0
+    assert gnss.klobuchar_bds(a, b, lat, lon, 0.0, np.pi / 2, t_bdt) == pytest.approx(gnss.C * (5e-9 + a2),
+                                                                                       rel=1e-9)
+    # low elevation: the obliquity factor 1/sqrt(1 - (R cos E / (R + h))^2) at the night floor
+    el = np.radians(10.0)
+    k = 6378.0 / 6753.0 * np.cos(el)
+    assert gnss.klobuchar_bds(a, b, lat, lon, 1.0, el, 0.0) == pytest.approx(gnss.C * 5e-9 / np.sqrt(1 - k * k),
+                                                                              rel=1e-12)
+    with pytest.raises(ValueError, match="BDSA"):
+        gnss.klobuchar_bds([1, 2, 3], b, lat, lon, 0.0, 1.0, 0.0)
+
+
+# ---- broadcast against precise (IGS SP3) ----------------------------------------------------------
+
+def test_sp3_reader_agrees_with_georinex(sp3):
+    import georinex
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        g = georinex.load_sp3(TL.sp3, None)
+    assert [str(s) for s in g.sv.values] == sp3.sats.tolist()
+    assert np.allclose(g["position"].values * 1e3, sp3.positions, equal_nan=True, atol=1e-6)
+    assert np.allclose(g["clock"].values * 1e-6, sp3.clocks, equal_nan=True, atol=1e-15)
+    assert sp3.positions[0, 0, 0] == pytest.approx(13882271.956, abs=1e-6)       # PG01, first epoch, by hand
+
+
+def test_gps_broadcast_orbits_against_igs_finals(nav3, sp3):
+    # At the SP3 epochs themselves (no interpolation): broadcast GPS positions within a few metres
+    # of the IGS final orbit (the antenna phase centre is ~1 m below the centre of mass).
+    m = slice(0, 5)
+    err = gnss.broadcast_orbit_errors(nav3, sp3, sp3.tow[m])
+    assert err.orbit_3d.shape == (5, 32)
+    assert np.nanmax(err.orbit_3d) < 4.0 and 1.0 < np.sqrt(np.nanmean(err.orbit_3d ** 2)) < 2.5
+    assert -1.6 < np.nanmean(err.radial) < -0.6                          # phase centre below centre of mass
+    assert 0.5 < np.sqrt(np.nanmean(err.sisre ** 2)) < 1.2                # the metre-level user range error
+    # the one bad ephemeris of the hour: G08 (3 m along track), until its upload at 01:00
+    j = list(err.sats).index("G08")
+    assert np.all(err.sisre[:4, j] > 2.0) and err.sisre[4, j] < 1.5
+    # interpolated over the hour, every 30 s, the figures barely change
+    err30 = gnss.broadcast_orbit_errors(nav3, sp3, 518400.0 + np.arange(0.0, 3600.0, 30.0))
+    assert abs(np.sqrt(np.nanmean(err30.orbit_3d ** 2)) - np.sqrt(np.nanmean(err.orbit_3d ** 2))) < 0.3
+    assert "G08" in err30.table() and err30.table().splitlines()[-1].startswith("all")
+
+
+def test_sp3_lagrange_interpolation_is_exact_enough(sp3):
+    # drop every other epoch and interpolate it back: centimetres at 30 min (the file's 15 min: better)
+    # (half the file's rate, away from the ends where the 11 points are one-sided)
+    x, y = sp3.tow[::2], sp3.positions[::2, 0]
+    back = gnss._lagrange(x, y, sp3.tow[11:80:2])
+    assert np.nanmax(np.linalg.norm(back - sp3.positions[11:80:2, 0], axis=1)) < 0.1
+
+
+# ---- multi-GNSS positioning -----------------------------------------------------------------------
+
+@pytest.mark.parametrize("systems", COMBOS)
+def test_multi_gnss_spp_is_no_worse_than_rtklib(obs3, nav3, systems):
+    # Reference: the header's APPROX POSITION XYZ (no SINEX solution ships with the data); both
+    # solutions are compared with the same point. Same options as RTKLIB (spp_<systems>.conf),
+    # including its weighting by the broadcast accuracy (weights="ura").
+    sol = gnss.single_point_positions(obs3, nav3, systems=systems, weights="ura")
+    rtk = TL.rtklib[systems]
+    e, e_rtk = sol.errors_3d(TL.reference_position), rtk.errors_3d()
+    assert np.isfinite(e).all() and len(e) == len(e_rtk) == 120
+    assert np.median(e) <= np.median(e_rtk) and np.percentile(e, 95) <= np.percentile(e_rtk, 95)
+    assert sol.isb.shape == (120, len(systems) - 1)
+    assert np.all(np.degrees(sol.elevation[sol.used]) >= 15.0)
+    assert set(sol.systems[sol.used.any(axis=0)].tolist()) == set(systems)
+
+
+def test_more_satellites_shrink_the_spread_and_the_dop(obs3, nav3):
+    sols = {s: gnss.single_point_positions(obs3, nav3, systems=s, weights="ura") for s in ("G", "GE", "GEC")}
+    n = {s: np.median(v.n_sats) for s, v in sols.items()}
+    pdop = {s: np.median(v.dop.pdop) for s, v in sols.items()}
+    spread = {s: np.std(v.enu_errors(TL.reference_position), axis=0) for s, v in sols.items()}
+    assert n["G"] < n["GE"] < n["GEC"] and pdop["G"] > pdop["GE"] > pdop["GEC"]
+    assert spread["GEC"][2] < 0.6 * spread["G"][2]              # the up spread: 0.84 m -> 0.38 m
+    assert np.all(spread["GEC"] <= spread["G"])
+
+
+def test_isb_is_recovered_and_one_clock_would_not_do(obs3, nav3):
+    sol = gnss.single_point_positions(obs3, nav3, systems="GC")
+    # the GPS-BeiDou bias of this receiver and these broadcast clocks: about 9 m, stable over the hour
+    assert 5.0 < np.nanmedian(sol.isb[:, 0]) < 15.0 and np.nanstd(sol.isb[:, 0]) < 0.5
+    # simulated: a known ISB per system is recovered exactly by solve_position
+    rng = np.random.default_rng(7)
+    truth = gnss.geodetic_to_ecef([np.radians(39.9), np.radians(116.4), 60.0])
+    sats = gnss.random_constellation(truth, 12, rng=rng)
+    sy = np.array(list("GGGGCCCCEEEE"))
+    bias = {"G": 0.0, "C": 23.0, "E": -7.5}
+    rho = gnss.pseudorange(sats, truth, 1500.0) + np.array([bias[c] for c in sy])
+    fix = gnss.solve_position(sats, rho, systems=sy)
+    assert fix.isb == pytest.approx({"C": 23.0, "E": -7.5}, abs=1e-6)
+    assert np.allclose(fix.position, truth, atol=1e-5) and fix.covariance.shape == (6, 6)
+    # one clock for all: the 23 m bias goes into the position
+    bad = gnss.solve_position(sats, rho)
+    assert np.linalg.norm(bad.position - truth) > 5.0
+    with pytest.raises(ValueError, match="inter-system bias"):
+        gnss.solve_position(sats[:5], rho[:5], systems=np.array(list("GGGCE")))
+
+
+def test_dop_of_the_combined_sky_with_biases(obs3, nav3):
+    # an extra system with a single satellite adds a bias and nothing else: DOP unchanged
+    rx = TL.reference_position
+    rng = np.random.default_rng(3)
+    sats = gnss.random_constellation(rx, 9, rng=rng)
+    rho = gnss.pseudorange(sats, rx)
+    one = gnss.solve_position(sats[:8], rho[:8], systems=np.array(list("GGGGGGGG")))
+    plus = gnss.solve_position(sats, rho, systems=np.array(list("GGGGGGGGC")))
+    assert plus.dop.pdop == pytest.approx(one.dop.pdop, rel=1e-9)
+    # the batch DOP of a GC fix equals solve_position's on the same satellites
+    sol = gnss.single_point_positions(obs3, nav3, systems="GC")
+    ep = gnss.prepare_epochs(obs3, nav3, systems="GC")
+    m = 10
+    u = sol.used[m]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        # (PDOP does not depend on which system's clock is the reference)
+        f = gnss.solve_position(ep.sat_pos[m, u], ep.pseudorange[m, u] + gnss.C * ep.sat_clock[m, u],
+                                systems=ep.systems[u], x0=sol.positions[m])
+    assert f.dop.pdop == pytest.approx(sol.dop.pdop[m], rel=1e-3)
+
+
+def test_raim_across_systems_excludes_a_faulty_beidou_satellite(obs3, nav3):
+    data = dict(obs3.data)
+    j = list(obs3.sats).index("C29")
+    c2i = data["C2I"].copy()
+    c2i[40:60, j] += 40.0                               # a 40 m fault on one BeiDou satellite
+    data["C2I"] = c2i
+    faulty = dataclasses.replace(obs3, data=data)
+    plain = gnss.single_point_positions(faulty, nav3, systems="GEC", weights="ura")
+    fixed = gnss.single_point_positions(faulty, nav3, systems="GEC", weights="ura", raim=True)
+    assert all(fixed.raim_excluded[m] == ["C29"] for m in range(40, 60))
+    assert not any(fixed.raim_excluded[m] for m in range(0, 40))
+    e0, e1 = plain.errors_3d(TL.reference_position), fixed.errors_3d(TL.reference_position)
+    assert np.median(e0[40:60]) > np.median(e1[40:60]) + 0.5
+    ref = gnss.single_point_positions(obs3, nav3, systems="GEC", weights="ura")
+    assert np.allclose(fixed.positions[40:60], ref.positions[40:60], atol=1.0)
+    assert not fixed.used[40:60, list(fixed.sats).index("C29")].any()
