@@ -1307,20 +1307,21 @@ class OrbitErrors:
 
 def _lagrange(x: np.ndarray, y: np.ndarray, t: np.ndarray, order: int = 10) -> np.ndarray:
     """Lagrange interpolation of ``y`` (N, ...) sampled at increasing ``x`` (N,) at times ``t``, ``order + 1`` points."""
-    out = np.full((len(t),) + y.shape[1:], np.nan)
+    t = np.asarray(t, float)
     n = len(x)
     k = min(order + 1, n)
-    for i, ti in enumerate(t):
-        if not x[0] <= ti <= x[-1]:
-            continue
-        j0 = int(np.clip(np.searchsorted(x, ti) - k // 2, 0, n - k))
-        xs, ys = x[j0:j0 + k], y[j0:j0 + k]
-        w = np.ones(k)
-        for a in range(k):
-            for b in range(k):
-                if a != b:
-                    w[a] *= (ti - xs[b]) / (xs[a] - xs[b])
-        out[i] = np.tensordot(w, ys, axes=(0, 0))
+    j0 = np.clip(np.searchsorted(x, t) - k // 2, 0, n - k)
+    idx = j0[:, None] + np.arange(k)[None, :]                    # (T, k) the points used for each time
+    xs = x[idx]
+    diff = t[:, None] - xs                                       # (T, k)
+    den = xs[:, :, None] - xs[:, None, :]                        # (T, k, k)
+    num = np.broadcast_to(diff[:, None, :], den.shape).copy()
+    eye = np.eye(k, dtype=bool)
+    num[:, eye] = 1.0
+    den[:, eye] = 1.0
+    w = np.prod(num / den, axis=2)                               # (T, k) Lagrange basis at t
+    out = np.einsum("tk,tk...->t...", w, y[idx])
+    out[(t < x[0]) | (t > x[-1])] = np.nan
     return out
 
 
