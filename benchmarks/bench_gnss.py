@@ -14,6 +14,12 @@ measured in the same process:
 For scale, when RTKLIB's ``rnx2rtkp`` is on the PATH (Debian: ``apt-get install rtklib``),
 the same file solved by it as a whole process, reading included, with the option file
 shipped in ``data/gnss/geonet_2005/rtklib/``; and ours with reading included, to compare.
+
+Multi-GNSS (RINEX 3): one hour of IGS station TLSE (GPS + Galileo + BeiDou, 120 epochs, the
+gzip observation file and the day's 8.5 MB mixed navigation file in its zip), solved with
+``systems="GEC"``: epochs per second once read, with reading included (in this process), and
+as a whole process (a fresh Python interpreter: start-up and imports included), each against
+``rnx2rtkp`` with ``data/gnss/tlse_2022_multignss/rtklib/spp_GEC.conf`` on the same files, as a ratio.
 """
 
 from __future__ import annotations
@@ -170,5 +176,41 @@ def main():
     print(f", RTKLIB rnx2rtkp {rtk:,.0f} epochs/s (whole process): {whole / rtk:.1f}×")
 
 
+def multi_gnss():
+    """RINEX 3 multi-GNSS SPP (TLSE, GEC) against rnx2rtkp as a whole process."""
+    tl = datasets.load_tlse_2022()
+    t0 = time.perf_counter()
+    obs = gnss.read_rinex_obs(tl.obs)
+    t_obs = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    nav = gnss.read_rinex_nav(tl.nav)
+    t_nav = time.perf_counter() - t0
+    M = len(obs.tow)
+    solved = best_rate(lambda: gnss.single_point_positions(obs, nav, systems="GEC", weights="ura"), M)
+    whole = best_rate(lambda: gnss.single_point_positions(tl.obs, tl.nav, systems="GEC", weights="ura"), M,
+                      repeat=3)
+    lib = str(Path(__file__).resolve().parents[1] / "lib")
+    script = ("import sys; sys.path.insert(0, %r); from mcsensors import datasets, gnss; "
+              "tl = datasets.load_tlse_2022(); "
+              "gnss.single_point_positions(tl.obs, tl.nav, systems='GEC', weights='ura')" % lib)
+    proc = best_rate(lambda: subprocess.run([sys.executable, "-c", script], capture_output=True, check=True), M,
+                     repeat=3)
+    print(f"\nRINEX 3 multi-GNSS (TLSE, GPS + Galileo + BeiDou, {M} epochs): reading observations "
+          f"{t_obs * 1e3:.0f} ms, navigation (8.5 MB, zip) {t_nav * 1e3:.0f} ms (own readers)")
+    print(f"single_point_positions(systems='GEC'): {solved:,.0f} epochs/s once read; "
+          f"{whole:,.0f} epochs/s reading included; {proc:,.0f} epochs/s as a whole Python process")
+    rnx2rtkp = shutil.which("rnx2rtkp")
+    if rnx2rtkp is None:
+        print("rnx2rtkp not installed (apt-get install rtklib) for RTKLIB's rate")
+        return
+    with tempfile.TemporaryDirectory() as tmp:
+        cmd = [rnx2rtkp, "-k", str(tl.source / "rtklib" / "spp_GEC.conf"), "-o", str(Path(tmp) / "out.pos"),
+               str(tl.obs), str(tl.nav)]
+        rtk = best_rate(lambda: subprocess.run(cmd, capture_output=True, check=True), M, repeat=3)
+    print(f"RTKLIB rnx2rtkp (same files, spp_GEC.conf, whole process): {rtk:,.0f} epochs/s")
+    print(f"ratio, ours / rnx2rtkp: reading included {whole / rtk:.1f}×, as a whole process {proc / rtk:.1f}×")
+
+
 if __name__ == "__main__":
     main()
+    multi_gnss()

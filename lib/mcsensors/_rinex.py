@@ -32,6 +32,7 @@ from __future__ import annotations
 import datetime as _dt
 import gzip
 import io
+import re
 import warnings
 import zipfile
 from dataclasses import dataclass, field
@@ -517,8 +518,6 @@ def read_nav(path) -> BroadcastEphemerides:
     >>> len(nav), nav.week, nav.alpha.tolist()
     (162, 1316, [1.118e-08, 1.49e-08, -5.96e-08, -5.96e-08])
     """
-    import georinex
-
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"RINEX navigation file {path} does not exist")
@@ -533,6 +532,8 @@ def read_nav(path) -> BroadcastEphemerides:
         raise ValueError(f"{path} is not a RINEX 2 GPS navigation file (type 'N' in the first line)")
     if head[20:21] == "G":
         raise ValueError(f"{path} is a GLONASS navigation file; a GPS one (type 'N') is needed")
+    import georinex         # (imported here: it takes seconds, and only RINEX 2 needs it)
+
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         try:
@@ -582,6 +583,7 @@ def _f(text: str) -> float:
 
 
 _HOURS = "ABCDEFGHIJKLMNOPQRSTUVWX"
+_RECORD3 = re.compile(r"^[GCE][ 0-9][0-9] [12][0-9]{3} ", re.MULTILINE)
 
 
 def _read_nav3(path: Path, text: str) -> BroadcastEphemerides:
@@ -618,10 +620,17 @@ def _read_nav3(path: Path, text: str) -> BroadcastEphemerides:
                     bds_first[off:off + 4] = vals
     else:
         raise ValueError(f"{path}: no END OF HEADER line")
-    recs = []          # (sat, calendar tuple, 29 values)
+    recs = []          # (sat, calendar tuple, 31 value fields)
     n = len(lines)
     i += 1
     v4 = version.startswith("4")
+    if not v4:         # RINEX 3: find the GPS, BeiDou, Galileo records directly (GLONASS, SBAS… skipped unread)
+        start = text.index("\n", text.index("END OF HEADER")) + 1
+        for m in _RECORD3.finditer(text, start):
+            block = [ln.rstrip("\r") for ln in text[m.start():m.start() + 800].split("\n", 8)[:8]]
+            if all(ln[:4] == "    " for ln in block[1:]):
+                recs.append(_nav_record(block))
+        n = 0          # (the line loop below is for RINEX 4)
     while i < n:
         line = lines[i]
         if v4:
@@ -661,7 +670,13 @@ def _read_nav3(path: Path, text: str) -> BroadcastEphemerides:
         raise ValueError(f"{path} holds no GPS, BeiDou or Galileo ephemeris")
     sat = np.array([r[0] for r in recs], dtype="<U3")
     system = np.array([s_[0] for s_ in sat], dtype="<U1")
-    v = np.array([r[2] for r in recs])
+    # all values at once: 31 fixed-width fields of 19 characters per record
+    joined = "".join(r[2] for r in recs).replace("D", "E").replace("d", "e")
+    raw = np.char.strip(np.frombuffer(joined.encode("ascii", "replace"), dtype="S19"))
+    try:
+        v = np.where(raw == b"", b"nan", raw).astype(float).reshape(len(recs), 31)
+    except ValueError as e:
+        raise ValueError(f"{path}: a navigation record holds a field that is not a number ({e})") from None
     # the record's epoch (toc) in its system's time, as GPS time
     gps_wt = [gps_week_tow(*r[1][:5], r[1][5] * 10**9) for r in recs]
     bds = system == "C"
@@ -690,7 +705,7 @@ def _read_nav3(path: Path, text: str) -> BroadcastEphemerides:
 
 
 def _nav_record(block: list):
-    """One Keplerian record (8 lines): satellite, calendar epoch, the 29 orbit and clock values."""
+    """One Keplerian record (8 lines): satellite, calendar epoch, its 31 value fields as one fixed-width string."""
     if len(block) < 8:
         return None
     head = block[0]
@@ -700,10 +715,8 @@ def _nav_record(block: list):
                int(head[21:23]))
     except ValueError:
         return None
-    vals = [_f(head[23 + 19 * k:42 + 19 * k]) for k in range(3)]
-    for ln in block[1:8]:
-        vals += [_f(ln[4 + 19 * k:23 + 19 * k]) for k in range(4)]
-    return sat, cal, vals
+    fields = head[23:80].ljust(57) + "".join(ln[4:80].ljust(76) for ln in block[1:8])
+    return sat, cal, fields
 
 
 # ---- precise orbits (SP3) -------------------------------------------------------------------

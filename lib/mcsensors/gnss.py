@@ -42,7 +42,6 @@ from pathlib import Path
 
 import numpy as np
 
-from . import noise
 from ._rinex import (
     BDT_MINUS_GPST,
     SECONDS_PER_WEEK,
@@ -2324,6 +2323,8 @@ def measure(t, p, grade="C/A", *, rng: np.random.Generator, bias0=None, rate_hz:
         if not isinstance(rng, np.random.Generator):
             raise ValueError("rng must be a numpy.random.Generator, e.g. np.random.default_rng(0)")
         bias0 = np.asarray(g.bias0_std) * rng.standard_normal(3)
+    from . import noise     # (here: it imports scipy.signal, seconds that positioning does not need)
+
     bias = noise.random_walk(len(tg), np.asarray(g.bias_density), dt, rng=rng, x0=bias0)
     # white_noise takes a density: per-sample std = density / sqrt(dt)
     n_p = noise.white_noise(len(tg), np.asarray(g.noise_std) * np.sqrt(dt), dt, rng=rng)
