@@ -29,8 +29,16 @@ earth frame is NED); angles in radians; times in GPS seconds of the week.
 What is implemented here (the lecture teaches it): the fix, DOP, the
 coordinates, satellite orbits and clocks from the broadcast ephemeris
 (IS-GPS-200), Klobuchar and Saastamoinen, DGPS and the measurement model
-``ᵉp_GPS = ᵉp + b_p + n_p``. Reading RINEX uses georinex for navigation files and
-a small exact reader for observation files (see :mod:`mcsensors._rinex`).
+``ᵉp_GPS = ᵉp + b_p + n_p``. Reading RINEX uses georinex for RINEX 2 navigation
+files and the course's own exact readers for the rest (see :mod:`mcsensors._rinex`).
+
+Multi-GNSS: BeiDou (北斗; BDT = GPST − 14 s, its geostationary satellites' own
+frame, ``T_GD1`` for B1I, its Klobuchar-type ionosphere coefficients) and
+Galileo (I/NAV with ``BGD(E1, E5b)`` for E1) broadcast orbits and clocks;
+:func:`single_point_positions` with ``systems="GC"``, ``"GEC"``, … estimates one
+receiver clock plus an inter-system bias per further system; precise orbits
+(SP3) and :func:`broadcast_orbit_errors` compare the broadcast ones with them.
+Satellites are named ``"G05"``, ``"C05"``, ``"E11"``; a bare integer is a GPS PRN.
 """
 
 from __future__ import annotations
