@@ -176,6 +176,19 @@ def main():
     print(f", RTKLIB rnx2rtkp {rtk:,.0f} epochs/s (whole process): {whole / rtk:.1f}×")
 
 
+def child_cpu_rate(cmd, n_items, repeat=3):
+    """Items per CPU second (user + system of the process and its children), best of ``repeat`` runs."""
+    import resource
+
+    best = np.inf
+    for _ in range(repeat):
+        r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        subprocess.run(cmd, capture_output=True, check=True)
+        r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        best = min(best, (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime))
+    return n_items / best
+
+
 def multi_gnss():
     """RINEX 3 multi-GNSS SPP (TLSE, GEC) against rnx2rtkp as a whole process."""
     tl = datasets.load_tlse_2022()
@@ -190,11 +203,17 @@ def multi_gnss():
     whole = best_rate(lambda: gnss.single_point_positions(tl.obs, tl.nav, systems="GEC", weights="ura"), M,
                       repeat=3)
     lib = str(Path(__file__).resolve().parents[1] / "lib")
+    # An installed package runs from compiled bytecode; this machine sets PYTHONDONTWRITEBYTECODE, so
+    # compile the library once (into the git-ignored __pycache__) as an installation would.
+    import compileall
+
+    compileall.compile_dir(str(Path(lib) / "mcsensors"), quiet=1)
     script = ("import sys; sys.path.insert(0, %r); from mcsensors import datasets, gnss; "
               "tl = datasets.load_tlse_2022(); "
               "gnss.single_point_positions(tl.obs, tl.nav, systems='GEC', weights='ura')" % lib)
-    proc = best_rate(lambda: subprocess.run([sys.executable, "-c", script], capture_output=True, check=True), M,
-                     repeat=3)
+    ours_cmd = [sys.executable, "-c", script]
+    proc = best_rate(lambda: subprocess.run(ours_cmd, capture_output=True, check=True), M, repeat=3)
+    proc_cpu = child_cpu_rate(ours_cmd, M)
     print(f"\nRINEX 3 multi-GNSS (TLSE, GPS + Galileo + BeiDou, {M} epochs): reading observations "
           f"{t_obs * 1e3:.0f} ms, navigation (8.5 MB, zip) {t_nav * 1e3:.0f} ms (own readers)")
     print(f"single_point_positions(systems='GEC'): {solved:,.0f} epochs/s once read; "
@@ -207,8 +226,11 @@ def multi_gnss():
         cmd = [rnx2rtkp, "-k", str(tl.source / "rtklib" / "spp_GEC.conf"), "-o", str(Path(tmp) / "out.pos"),
                str(tl.obs), str(tl.nav)]
         rtk = best_rate(lambda: subprocess.run(cmd, capture_output=True, check=True), M, repeat=3)
+        rtk_cpu = child_cpu_rate(cmd, M)
     print(f"RTKLIB rnx2rtkp (same files, spp_GEC.conf, whole process): {rtk:,.0f} epochs/s")
     print(f"ratio, ours / rnx2rtkp: reading included {whole / rtk:.1f}×, as a whole process {proc / rtk:.1f}×")
+    print(f"whole processes in CPU time (user + system, children included; steadier on a loaded machine): "
+          f"ours {proc_cpu:,.0f} epochs per CPU second, rnx2rtkp {rtk_cpu:,.0f}: {proc_cpu / rtk_cpu:.1f}×")
 
 
 if __name__ == "__main__":

@@ -62,6 +62,11 @@ def read_text(path) -> str:
     >>> read_text(datasets.load_tlse_2022().obs)[:20].strip()
     '3.05'
     """
+    return _read_bytes(path).decode("ascii", errors="replace")
+
+
+def _read_bytes(path) -> bytes:
+    """The bytes of a file, uncompressed (see :func:`read_text`)."""
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"{path} does not exist")
@@ -82,12 +87,12 @@ def read_text(path) -> str:
         raw = ncompress.decompress(raw)
     for suffix in (".gz", ".z", ".zip"):
         name = name.removesuffix(suffix)
-    if raw.lstrip()[:20].startswith(b"1.0") and b"CRINEX" in raw[:80] or name.endswith(".crx") \
+    if raw[:200].lstrip()[:20].startswith(b"1.0") and b"CRINEX" in raw[:80] or name.endswith(".crx") \
             or (len(name) > 3 and name[-1] == "d" and name[-4] == "." and name[-3:-1].isdigit()):
         import hatanaka
 
         raw = hatanaka.decompress(raw)
-    return raw.decode("ascii", errors="replace")
+    return raw
 
 
 def gps_week_tow(year: int, month: int, day: int, hour: int, minute: int, second_ns: int):
@@ -521,13 +526,14 @@ def read_nav(path) -> BroadcastEphemerides:
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"RINEX navigation file {path} does not exist")
-    text = read_text(path)
-    head = text[:81]
+    raw = _read_bytes(path)
+    head = raw[:81].decode("ascii", errors="replace")
     if "RINEX VERSION" in head and head[:9].strip()[:1] in ("3", "4"):
         if head[20:21] != "N":
             raise ValueError(f"{path} is RINEX {head[:9].strip()} type {head[20:21]!r}, not a navigation file "
                              "(type 'N')")
-        return _read_nav3(path, text)
+        return _read_nav3(path, raw)
+    text = raw.decode("ascii", errors="replace")
     if "RINEX VERSION" not in head or not head[:9].strip().startswith("2") or head[20:21] not in ("N", "G"):
         raise ValueError(f"{path} is not a RINEX 2 GPS navigation file (type 'N' in the first line)")
     if head[20:21] == "G":
@@ -586,8 +592,17 @@ _HOURS = "ABCDEFGHIJKLMNOPQRSTUVWX"
 _RECORD3 = re.compile(r"^[GCE][ 0-9][0-9] [12][0-9]{3} ", re.MULTILINE)
 
 
-def _read_nav3(path: Path, text: str) -> BroadcastEphemerides:
+def _read_nav3(path: Path, raw: bytes) -> BroadcastEphemerides:
     """RINEX 3.0x / 4.0x navigation file: the Keplerian records of GPS, BeiDou and Galileo."""
+    hdr_end = raw.find(b"END OF HEADER")
+    fast = None
+    if raw[:9].strip().startswith(b"3") and hdr_end > 0:
+        start_b = raw.index(b"\n", hdr_end) + 1
+        fast = _fast_records3(raw, start_b)          # the body at once, when its lines are uniform
+    if fast is not None:
+        text = raw[:start_b].decode("ascii", errors="replace")
+    else:
+        text = raw.decode("ascii", errors="replace")
     lines = text.splitlines()
     version = lines[0][:9].strip()
     alpha = beta = np.full(4, np.nan)
@@ -626,10 +641,11 @@ def _read_nav3(path: Path, text: str) -> BroadcastEphemerides:
     v4 = version.startswith("4")
     if not v4:         # RINEX 3: find the GPS, BeiDou, Galileo records directly (GLONASS, SBAS… skipped unread)
         start = text.index("\n", text.index("END OF HEADER")) + 1
-        for m in _RECORD3.finditer(text, start):
-            block = [ln.rstrip("\r") for ln in text[m.start():m.start() + 800].split("\n", 8)[:8]]
-            if all(ln[:4] == "    " for ln in block[1:]):
-                recs.append(_nav_record(block))
+        if fast is None:
+            for m in _RECORD3.finditer(text, start):
+                block = [ln.rstrip("\r") for ln in text[m.start():m.start() + 800].split("\n", 8)[:8]]
+                if all(ln[:4] == "    " for ln in block[1:]):
+                    recs.append(_nav_record(block))
         n = 0          # (the line loop below is for RINEX 4)
     while i < n:
         line = lines[i]
@@ -665,25 +681,31 @@ def _read_nav3(path: Path, text: str) -> BroadcastEphemerides:
             i = j
         else:
             i += 1
-    recs = [r for r in recs if r is not None]
-    if not recs:
+    if fast is not None:
+        sat, cal, fields = fast
+    else:
+        recs = [r for r in recs if r is not None]
+        sat = np.array([r[0] for r in recs], dtype="<U3")
+        cal = np.array([r[1] for r in recs], dtype=int).reshape(-1, 6)
+        fields = "".join(r[2] for r in recs).encode("ascii", "replace")
+    if len(sat) == 0:
         raise ValueError(f"{path} holds no GPS, BeiDou or Galileo ephemeris")
-    sat = np.array([r[0] for r in recs], dtype="<U3")
     system = np.array([s_[0] for s_ in sat], dtype="<U1")
     # all values at once: 31 fixed-width fields of 19 characters per record
-    joined = "".join(r[2] for r in recs).replace("D", "E").replace("d", "e")
-    raw = np.char.strip(np.frombuffer(joined.encode("ascii", "replace"), dtype="S19"))
+    fields = fields.replace(b"D", b"E").replace(b"d", b"e")
+    raw = np.char.strip(np.frombuffer(fields, dtype="S19"))
     try:
-        v = np.where(raw == b"", b"nan", raw).astype(float).reshape(len(recs), 31)
+        v = np.where(raw == b"", b"nan", raw).astype(float).reshape(len(sat), 31)
     except ValueError as e:
         raise ValueError(f"{path}: a navigation record holds a field that is not a number ({e})") from None
     # the record's epoch (toc) in its system's time, as GPS time
-    gps_wt = [gps_week_tow(*r[1][:5], r[1][5] * 10**9) for r in recs]
+    days = _days_since_gps_epoch(cal[:, 0], cal[:, 1], cal[:, 2])
+    secs = cal[:, 3] * 3600.0 + cal[:, 4] * 60.0 + cal[:, 5]
     bds = system == "C"
     week_sys = v[:, 21].astype(int)
     week_gps = np.where(bds, week_sys + BDT_WEEK_OFFSET, week_sys)
-    week0 = int(min(w for w, _ in gps_wt))
-    toc = np.array([t + (w - week0) * SECONDS_PER_WEEK for w, t in gps_wt]) - np.where(bds, BDT_MINUS_GPST, 0.0)
+    week0 = int((days // 7).min())
+    toc = (days - 7 * week0) * 86400.0 + secs - np.where(bds, BDT_MINUS_GPST, 0.0)
     toe = v[:, 11] + (week_gps - week0) * SECONDS_PER_WEEK - np.where(bds, BDT_MINUS_GPST, 0.0)
     toe = np.where(toe - toc > SECONDS_PER_WEEK / 2, toe - SECONDS_PER_WEEK, toe)
     toe = np.where(toc - toe > SECONDS_PER_WEEK / 2, toe + SECONDS_PER_WEEK, toe)
@@ -702,6 +724,48 @@ def _read_nav3(path: Path, text: str) -> BroadcastEphemerides:
         alpha=np.asarray(alpha, float), beta=np.asarray(beta, float), sat=sat, system=system,
         tgd2=np.where(system == "G", np.nan, v[:, 26]), data_source=src, bds_alpha=bds_first[:4].copy(),
         bds_beta=bds_first[4:].copy(), bds_iono_hourly=bds_hourly, gal_ai=gal_ai, version=version)
+
+
+def _days_since_gps_epoch(year, month, day) -> np.ndarray:
+    """Whole days from 1980-01-06 to the calendar dates (integer arrays)."""
+    d = (np.asarray(year) - 1970).astype("datetime64[Y]").astype("datetime64[M]") \
+        + (np.asarray(month) - 1).astype("timedelta64[M]")
+    d = d.astype("datetime64[D]") + (np.asarray(day) - 1).astype("timedelta64[D]")
+    return (d - np.datetime64("1980-01-06", "D")).astype(int)
+
+
+def _fast_records3(raw: bytes, start: int):
+    """GPS/BeiDou/Galileo records of a RINEX 3 navigation body whose lines are all 80 characters, at once.
+
+    Returns (sats, calendar epochs (K, 6), the records' value fields as bytes) or None when the
+    lines are not uniform (then the record-by-record path reads the file).
+    """
+    body = raw[start:]
+    if body.endswith(b"\n"):
+        body = body[:-1]
+    n = (len(body) + 1) // 81
+    if n == 0 or (len(body) + 1) % 81 or b"\r" in body[:200]:
+        return None
+    a = np.frombuffer(body + b"\n", dtype=np.uint8).reshape(n, 81)
+    if not (a[:, 80] == 10).all():
+        return None
+    first = a[:, 0]
+    starts = np.flatnonzero(np.isin(first, np.frombuffer(b"GCE", np.uint8)))
+    if starts.size == 0:
+        return None
+    starts = starts[starts + 7 < n]
+    cont = a[starts[:, None] + np.arange(1, 8)[None, :], :4]          # the 7 lines after each start
+    ok = (cont == 32).all(axis=(1, 2))
+    starts = starts[ok]
+    head = a[starts]
+    sats = head[:, :3].copy()
+    sats[sats == 32] = 48                                            # "G 5" -> "G05"
+    sats = sats.view("S3").ravel().astype("<U3")
+    cal = np.stack([head[:, k:k + w].copy().view(f"S{w}").ravel().astype(int)
+                    for k, w in ((4, 4), (9, 2), (12, 2), (15, 2), (18, 2), (21, 2))], axis=1)
+    rows = np.concatenate([head[:, 23:80], a[starts[:, None] + np.arange(1, 8)[None, :], 4:80].reshape(len(starts), -1)],
+                          axis=1)
+    return sats, cal, np.ascontiguousarray(rows).tobytes()
 
 
 def _nav_record(block: list):
