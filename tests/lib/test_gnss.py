@@ -1074,3 +1074,45 @@ def test_raim_across_systems_excludes_a_faulty_beidou_satellite(obs3, nav3):
     ref = gnss.single_point_positions(obs3, nav3, systems="GEC", weights="ura")
     assert np.allclose(fixed.positions[40:60], ref.positions[40:60], atol=1.0)
     assert not fixed.used[40:60, list(fixed.sats).index("C29")].any()
+
+
+def test_rinex3_obs_continuation_events_and_blank_fields(tmp_path):
+    g_codes = ["C1C", "L1C", "D1C", "S1C", "C2W", "L2W", "D2W", "S2W", "C2X", "L2X", "D2X", "S2X", "C5X", "L5X"]
+    def h(content, label):
+        return content.ljust(60) + label
+
+    hdr = [h("     3.04           OBSERVATION DATA    M", "RINEX VERSION / TYPE"), h("TEST", "MARKER NAME"),
+           h("  4627853.3468   119640.2373  4372995.2492", "APPROX POSITION XYZ"),
+           h("        1.0530        0.0000        0.0000", "ANTENNA: DELTA H/E/N"),
+           h(f"G   14 {' '.join(g_codes[:13])}", "SYS / # / OBS TYPES"),
+           h(f"       {g_codes[13]}", "SYS / # / OBS TYPES"),
+           h("C    2 C2I L2I", "SYS / # / OBS TYPES"),
+           h("  2022     1     1     0     0   29.9990000     GPS", "TIME OF FIRST OBS"),
+           h("", "END OF HEADER")]
+
+    def obs_line(sat, vals):
+        return sat + "".join(" " * 16 if v is None else f"{v:14.3f}  " for v in vals).rstrip()
+
+    g05 = [20000000.123 + k for k in range(14)]
+    g05[4] = None                                            # a blank field
+    body = ["> 2022 01 01 00 00 29.9990000  0  2",
+            obs_line("G 5", g05),                            # RINEX 3.00 style "G 5"
+            obs_line("C05", [39857654.125, 207549301.853]),
+            "> 2022 01 01 00 00 45.0000000  4  2",           # an event: two comment lines
+            "a comment                                                   COMMENT",
+            "another                                                     COMMENT",
+            "> 2022 01 01 00 01 00.0000000  0  1",
+            obs_line("G12", [21000000.5] + [None] * 13)]
+    p = tmp_path / "TEST00XXX_R_20220010000_01M_30S_MO.rnx"
+    p.write_text("\n".join(hdr + body) + "\n")
+    o = gnss.read_rinex_obs(p)
+    assert o.obs_types_by_system["G"] == tuple(g_codes) and o.obs_types_by_system["C"] == ("C2I", "L2I")
+    assert o.sats.tolist() == ["C05", "G05", "G12"] and o.time_tags == ["29.9990000", "00.0000000"]
+    assert o.tow[0] - 518400.0 == pytest.approx(29.999, abs=1e-9) and o.tow[1] - 518400.0 == 60.0
+    assert o["C1C"][0, 1] == 20000000.123 and np.isnan(o["C2W"][0, 1]) and o["L5X"][0, 1] == 20000013.123
+    assert o["C2I"][0, 0] == 39857654.125 and np.isnan(o["C2I"][0, 1]) and np.isnan(o["C1C"][0, 0])
+    assert o["C1C"][1, 2] == 21000000.5 and np.isnan(o["C1C"][1, 1])
+    bad = tmp_path / "bad.rnx"
+    bad.write_text("\n".join(hdr[:4] + [h("G    3 C1C L1C", "SYS / # / OBS TYPES")] + hdr[6:] + body) + "\n")
+    with pytest.raises(ValueError, match="announces 3"):
+        gnss.read_rinex_obs(bad)
