@@ -1112,6 +1112,11 @@ def test_rinex3_obs_continuation_events_and_blank_fields(tmp_path):
     assert o["C1C"][0, 1] == 20000000.123 and np.isnan(o["C2W"][0, 1]) and o["L5X"][0, 1] == 20000013.123
     assert o["C2I"][0, 0] == 39857654.125 and np.isnan(o["C2I"][0, 1]) and np.isnan(o["C1C"][0, 0])
     assert o["C1C"][1, 2] == 21000000.5 and np.isnan(o["C1C"][1, 1])
+    v4 = tmp_path / "v4.rnx"                                 # RINEX 4 observation records are RINEX 3's
+    v4.write_text("\n".join([h("     4.01           OBSERVATION DATA    M", "RINEX VERSION / TYPE")] + hdr[1:] + body)
+                  + "\n")
+    o4 = gnss.read_rinex_obs(v4)
+    assert o4.version == "4.01" and np.array_equal(o4["C1C"], o["C1C"], equal_nan=True)
     bad = tmp_path / "bad.rnx"
     bad.write_text("\n".join(hdr[:4] + [h("G    3 C1C L1C", "SYS / # / OBS TYPES")] + hdr[6:] + body) + "\n")
     with pytest.raises(ValueError, match="announces 3"):
