@@ -794,8 +794,12 @@ def test_compressed_and_plain_files_read_the_same(tmp_path):
         f.writestr("TLSE.rnx", text)
     crx = tmp_path / "TLSE00FRA_R_20220010000_01H_30S_MO.crx"
     crx.write_bytes(hatanaka.rnx2crx(text))
+    import ncompress
+
+    unix_z = tmp_path / "TLSE00FRA_R_20220010000_01H_30S_MO.rnx.Z"
+    unix_z.write_bytes(ncompress.compress(text))
     ref = gnss.read_rinex_obs(TL.obs)
-    for p in (plain, z, crx):
+    for p in (plain, z, crx, unix_z):
         o = gnss.read_rinex_obs(p)
         assert np.array_equal(o.sats, ref.sats) and np.array_equal(o.tow, ref.tow)
         assert np.allclose(o["C2I"], ref["C2I"], equal_nan=True, atol=0)
