@@ -363,7 +363,9 @@ def _read_obs3(path: Path, lines: list, version: str) -> RinexObservations:
         raise ValueError(f"{path} is in time system {time_system!r}; only GPS time (GPS) is supported")
     all_codes = list(dict.fromkeys(c for codes in types.values() for c in codes))
     slot = {sysc: [all_codes.index(c) for c in codes] for sysc, codes in types.items()}
-    epochs, tags, rows = [], [], []
+    epochs, tags = [], []
+    recs = {sysc: ([], [], []) for sysc in types}        # per system: epoch index, satellite, padded text
+    width = {sysc: 16 * len(codes) for sysc, codes in types.items()}
     i += 1
     n = len(lines)
     while i < n:
@@ -381,33 +383,37 @@ def _read_obs3(path: Path, lines: list, version: str) -> RinexObservations:
         sec = line[18:29]
         week, tow = gps_week_tow(yy, mo, dd, hh, mi, _seconds_ns(sec))
         tags.append(sec.strip())
-        values = {}
+        m = len(epochs)
         for rec in lines[i + 1:i + 1 + count]:
-            sat = rec[:3].replace(" ", "0")
-            sl = slot.get(sat[0])
-            if sl is None:
+            r = recs.get(rec[:1])
+            if r is None:
                 continue
-            vals = np.full(len(all_codes), np.nan)
-            for k, j in enumerate(sl):
-                f = rec[3 + 16 * k:3 + 16 * k + 14]
-                if f.strip():
-                    vals[j] = float(f)
-            values[sat] = vals
+            r[0].append(m)
+            r[1].append(rec[:3].replace(" ", "0"))
+            r[2].append(rec[3:3 + width[rec[0]]].ljust(width[rec[0]]))
         i += 1 + count
         epochs.append((week, tow))
-        rows.append(values)
     if not epochs:
         raise ValueError(f"{path} holds no observation epochs")
-    sats = np.array(sorted({s for r in rows for s in r}), dtype="<U3")
+    sats = np.array(sorted({s_ for r in recs.values() for s_ in r[1]}), dtype="<U3")
     if sats.size == 0:
         raise ValueError(f"{path} holds no observations")
     col = {p: j for j, p in enumerate(sats)}
     week0 = epochs[0][0]
     tow_arr = np.array([t + (w - week0) * SECONDS_PER_WEEK for w, t in epochs])
-    cube = np.full((len(rows), len(sats), len(all_codes)), np.nan)
-    for m, r in enumerate(rows):
-        for p, vals in r.items():
-            cube[m, col[p]] = vals
+    cube = np.full((len(epochs), len(sats), len(all_codes)), np.nan)
+    for sysc, (ms, ss, texts) in recs.items():
+        if not ms:
+            continue
+        k = len(types[sysc])
+        # each observation: 14 characters of value, then the LLI and signal-strength flags
+        f = np.frombuffer("".join(texts).encode("ascii", "replace"), dtype="S16").reshape(len(ms), k)
+        f = np.char.strip(f.astype("S14"))
+        try:
+            vals = np.where(f == b"", b"nan", f).astype(float)
+        except ValueError as e:
+            raise ValueError(f"{path}: an observation of system {sysc} is not a number ({e})") from None
+        cube[np.array(ms)[:, None], np.array([col[x] for x in ss])[:, None], np.array(slot[sysc])[None, :]] = vals
     data = {t: cube[:, :, k].copy() for k, t in enumerate(all_codes)}
     return RinexObservations(path=path, marker=marker, approx_position=approx, obs_types=tuple(all_codes),
                              prns=np.array([int(s[1:]) for s in sats]), week=int(week0), tow=tow_arr, data=data,
