@@ -99,3 +99,35 @@ def test_compute_is_pure(w):
     assert w.controls["n_sats"].value != 5 or st["n_used"] == 5
     w.controls["n_sats"].value = 5              # as a slider drag would
     assert w.state["dop_text"] == st["dop_text"]
+
+
+def test_beidou_adds_satellites_and_its_inter_system_bias(w):
+    gps_only = w.update(noise_m=0.0, iono=False)
+    both = w.update(beidou=True)
+    assert both["n_used"] > gps_only["n_used"] and both["dop"].pdop < gps_only["dop"].pdop
+    assert both["error_3d"] < 1e-3                              # noise-free: exact, with the bias estimated
+    assert both["isb"] == pytest.approx(gps.BDS_ISB_M, abs=1e-3)
+    assert "inter-system bias" in both["fix_text"] and "inter-system" not in gps_only["fix_text"]
+    n_c = int((both["systems"][both["used"]] == "C").sum())
+    assert n_c >= 6 and np.all(np.degrees(both["el"][both["used"]]) >= both["values"]["elevation_mask_deg"])
+    # GEO satellites stay put when the GPS sky is redrawn or turned
+    geo = slice(12, 15)
+    moved = w.update(sky=5, rotate_deg=40.0)
+    assert np.allclose(moved["az"][geo], both["az"][geo]) and np.allclose(moved["el"][geo], both["el"][geo])
+    # the range lines of both systems meet at the fix
+    e = moved["error_enu"][:2]
+    lines = w.range_lines()
+    assert any(k > 12 for k in lines)
+    for pt, d in lines.values():
+        off = (e - pt) - ((e - pt) @ d) * d
+        assert np.linalg.norm(off) < 1e-3
+    # switched off again: exactly the GPS-only state
+    back = w.update(beidou=False, sky=0, rotate_deg=0.0)
+    assert back["dop_text"] == gps_only["dop_text"] and back["fix_text"] == gps_only["fix_text"]
+
+
+def test_beidou_sky_renders(headless):
+    w = gps.PseudorangeWidget(np.random.default_rng(0), beidou=True)
+    assert w.image.value[:4] == b"\x89PNG" and w.state["isb"] is not None
+    labels = [t.get_text() for t in w._artists["labels"] if t.get_visible()]
+    assert "C60" in labels and "1" in labels

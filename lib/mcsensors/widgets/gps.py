@@ -15,6 +15,11 @@ factor). The widget computes the least-squares fix with
   like straight lines; where they cross is the fix,
 * the fix, its error against the truth and the DOP values.
 
+With ``beidou`` ticked, nine simulated BeiDou satellites join the sky (three
+GEO at their slots over the equator, three IGSO, three MEO; :func:`bds_sky`),
+their pseudoranges longer by an inter-system bias :data:`BDS_ISB_M` that the fix
+estimates with the clock (:func:`mcsensors.gnss.solve_position` with ``systems``).
+
 Use :func:`pseudorange_widget`; the returned object is an ipywidgets ``VBox``
 with ``.update(**values)`` (set controls programmatically) and ``.state``
 (what is shown), so it can be tested without a browser.
@@ -31,7 +36,7 @@ import numpy as np
 from .. import gnss
 from . import show
 
-__all__ = ["PseudorangeWidget", "pseudorange_widget", "simulate_sky"]
+__all__ = ["PseudorangeWidget", "pseudorange_widget", "simulate_sky", "bds_sky", "BDS_ISB_M"]
 
 _N_MAX = 12
 #: Receiver of the simulation: near the GEONET stations of the lecture's data (35.16 N, 139.61 E).
@@ -56,6 +61,36 @@ def simulate_sky(seed: int, n: int = _N_MAX):
     return az, el
 
 
+_N_BDS = 9
+#: BeiDou's extra receiver delay against GPS in the simulation (m): the inter-system bias the fix estimates.
+BDS_ISB_M = 15.0
+#: The simulated BeiDou sky: three GEO satellites at their slots (80°, 110.5°, 144.5° E), three inclined
+#: geosynchronous (IGSO) ones over Asia, three MEO (``(lat °, lon °, orbit radius m)``; BeiDou-3 values).
+_BDS_SATS = (("C60", 0.0, 80.0, 42_164e3), ("C61", 0.0, 110.5, 42_164e3), ("C59", 0.0, 144.5, 42_164e3),
+             ("C38", 35.0, 100.0, 42_164e3), ("C39", -20.0, 120.0, 42_164e3), ("C40", 5.0, 95.0, 42_164e3),
+             ("C20", 50.0, 150.0, 27_906e3), ("C21", 10.0, 165.0, 27_906e3), ("C22", 25.0, 120.0, 27_906e3))
+
+
+def bds_sky(receiver_pos):
+    """Simulated BeiDou satellites for the widget: ECEF positions (9, 3), kind (GEO/IGSO/MEO) and names.
+
+    GEO satellites hang over the equator; seen from the receiver they do not move when the
+    GPS sky is turned or redrawn.
+
+    Examples
+    --------
+    >>> rx = gnss.geodetic_to_ecef(RECEIVER_LLH)
+    >>> pos, kind, names = bds_sky(rx)
+    >>> pos.shape, kind[:4], names[0]
+    ((9, 3), ['GEO', 'GEO', 'GEO', 'IGSO'], 'C60')
+    """
+    pos = np.array([[r * np.cos(np.radians(la)) * np.cos(np.radians(lo)),
+                     r * np.cos(np.radians(la)) * np.sin(np.radians(lo)), r * np.sin(np.radians(la))]
+                    for _, la, lo, r in _BDS_SATS])
+    kind = ["GEO"] * 3 + ["IGSO"] * 3 + ["MEO"] * 3
+    return pos, kind, [n for n, *_ in _BDS_SATS]
+
+
 def _iono_delay(el, vertical_m):
     """A thin-shell obliquity factor times a vertical delay (m) (the shape of Klobuchar's F)."""
     return vertical_m * (1.0 + 16.0 * (0.53 - el / np.pi) ** 3)
@@ -73,11 +108,12 @@ def _build_class():
 
         def __init__(self, rng=None, *, n_sats=7, elevation_mask_deg=10.0, sky=0, rotate_deg=0.0,
                      clock_bias_us=50.0, noise_m=3.0, iono=True, iono_model=False, estimate_clock=True,
-                     iono_vertical_m=5.0, render=True):
+                     iono_vertical_m=5.0, render=True, beidou=False):
             self._rng = rng if rng is not None else np.random.default_rng(7)
             if not isinstance(self._rng, np.random.Generator):
                 raise ValueError("rng must be a numpy.random.Generator, e.g. np.random.default_rng(0)")
             self._unit_noise = self._rng.standard_normal(_N_MAX)     # one draw, scaled by the slider
+            self._unit_noise_bds = self._rng.standard_normal(_N_BDS)  # (drawn after GPS's: those stay the same)
             self.receiver = gnss.geodetic_to_ecef(RECEIVER_LLH)
             self.iono_vertical_m = float(iono_vertical_m)
             self._render_enabled = render
@@ -99,6 +135,7 @@ def _build_class():
                 "iono": W.Checkbox(value=iono, description="ionosphere delays the signals"),
                 "iono_model": W.Checkbox(value=iono_model, description="remove it with a model (half is left)"),
                 "estimate_clock": W.Checkbox(value=estimate_clock, description="estimate the receiver clock"),
+                "beidou": W.Checkbox(value=beidou, description="add BeiDou 北斗 (GEO, IGSO, MEO)"),
             }
             self.image = W.Image(format="png", layout=W.Layout(width="100%"))
             self.text = W.HTML()
@@ -130,8 +167,25 @@ def _build_class():
             rho = gnss.pseudorange(sats, self.receiver, b, iono=iono) + v["noise_m"] * self._unit_noise
             if v["iono"] and v["iono_model"]:
                 rho = rho - 0.5 * iono        # a broadcast model removes about half
+            systems = np.array(["G"] * _N_MAX)
+            names = [str(k + 1) for k in range(_N_MAX)]
+            if v["beidou"]:                   # GPS + BeiDou: one clock and BeiDou's inter-system bias
+                bpos, _, bnames = bds_sky(self.receiver)
+                baz, bel = gnss.azimuth_elevation(self.receiver, bpos)
+                biono = _iono_delay(bel, self.iono_vertical_m) if v["iono"] else np.zeros(_N_BDS)
+                brho = gnss.pseudorange(bpos, self.receiver, b + BDS_ISB_M, iono=biono) \
+                    + v["noise_m"] * self._unit_noise_bds
+                if v["iono"] and v["iono_model"]:
+                    brho = brho - 0.5 * biono
+                bvis = bel >= np.radians(v["elevation_mask_deg"])
+                idx = np.r_[idx, _N_MAX + np.flatnonzero(bvis)]
+                az, el, sats, rho = np.r_[az, baz], np.r_[el, bel], np.vstack([sats, bpos]), np.r_[rho, brho]
+                visible = np.r_[visible, bvis]
+                systems = np.r_[systems, ["C"] * _N_BDS]
+                names = names + bnames
             st = dict(values=v, az=az, el=el, sats=sats, rho=rho, used=idx, visible=visible,
-                      clock_bias_true=b, fix=None, clock_bias=None, error_enu=None, error_3d=None, dop=None)
+                      clock_bias_true=b, fix=None, clock_bias=None, error_enu=None, error_3d=None, dop=None,
+                      systems=systems, names=names, isb=None, isb_true=BDS_ISB_M if v["beidou"] else None)
             if len(idx) < 4:
                 st["message"] = (f"only {len(idx)} satellites above the mask: a fix needs 4 "
                                  "(3 position unknowns and the clock)")
@@ -140,8 +194,10 @@ def _build_class():
                     with warnings.catch_warnings():
                         warnings.simplefilter("ignore", gnss.PoorGeometryWarning)
                         fix = gnss.solve_position(sats[idx], rho[idx],
-                                                  clock_bias=None if v["estimate_clock"] else 0.0)
+                                                  clock_bias=None if v["estimate_clock"] else 0.0,
+                                                  systems=systems[idx] if v["beidou"] else None)
                     st["fix"] = fix.position
+                    st["isb"] = fix.isb.get("C")
                     st["clock_bias"] = fix.clock_bias
                     st["dop"] = fix.dop
                     st["error_enu"] = gnss.ecef_to_enu(fix.position, self.receiver)
@@ -164,6 +220,10 @@ def _build_class():
                      if st["values"]["estimate_clock"] else
                      "clock NOT estimated (b = 0 assumed; true {:.1f} m)".format(st["clock_bias_true"]))
             d = st["dop"]
+            if st.get("isb") is not None:
+                n_c = int((st["systems"][st["used"]] == "C").sum())
+                clock += "; BeiDou inter-system bias β̂_C = {:.1f} m (true {:.1f} m), {} BeiDou satellites".format(
+                    st["isb"], st["isb_true"], n_c)
             return {
                 "n_used": n_used,
                 "fix_text": f"fix from {n_used} satellites; {clock}",
@@ -222,15 +282,18 @@ def _build_class():
             a["mask"], = ax.plot([], [], "r--", lw=1, label="elevation mask")
             a["unused"] = ax.scatter([], [], c="lightgray", edgecolors="gray", s=40, label="not used")
             a["usedpts"] = ax.scatter([], [], c="tab:blue", s=60, label="used", zorder=3)
-            a["labels"] = [ax.text(0, 0, str(k + 1), fontsize=8, visible=False) for k in range(_N_MAX)]
-            ax.legend(loc="lower left", fontsize=8, frameon=False, bbox_to_anchor=(-0.05, -0.08))
+            a["labels"] = [ax.text(0, 0, str(k + 1), fontsize=8, visible=False) for k in range(_N_MAX + _N_BDS)]
+            a["bdspts"] = ax.scatter([], [], c="tab:orange", marker="^", s=60, label="used, BeiDou", zorder=3)
+            a["sky_legend"] = dict(loc="lower left", fontsize=8, frameon=False, bbox_to_anchor=(-0.05, -0.08))
+            ax.legend(handles=[a["mask"], a["unused"], a["usedpts"]], **a["sky_legend"])
+            a["sky_with_bds"] = False
             ax.set_title("sky plot (elevation rings, azimuth from north)", fontsize=10)
             ax2 = fig.add_axes((0.56, 0.12, 0.40, 0.78))
             ax2.set_aspect("equal", adjustable="box")
             ax2.set_xlabel("east of the true position (m)")
             ax2.set_ylabel("north of the true position (m)")
             ax2.set_title("range lines near the receiver (clock removed)", fontsize=10)
-            a["lines"] = [ax2.plot([], [], color="tab:blue", lw=1)[0] for _ in range(_N_MAX)]
+            a["lines"] = [ax2.plot([], [], color="tab:blue", lw=1)[0] for _ in range(_N_MAX + _N_BDS)]
             a["truth"], = ax2.plot([0], [0], "k+", ms=14, mew=2, label="truth")
             a["fixpt"], = ax2.plot([], [], "o", color="tab:red", ms=8, label="least-squares fix")
             a["msg"] = ax2.text(0.5, 0.5, "", ha="center", va="center", wrap=True, transform=ax2.transAxes)
@@ -255,9 +318,10 @@ def _build_class():
             e = st["error_enu"]
             p0 = self.receiver + np.array([e[0], e[1], e[2]]) @ R       # the fix, in ECEF
             for k in st["used"]:
-                sat = gnss.sagnac_rotation(st["sats"][k], (st["rho"][k] - st["clock_bias"]) / gnss.C)
+                clock = st["clock_bias"] + (st["isb"] if k >= _N_MAX and st.get("isb") is not None else 0.0)
+                sat = gnss.sagnac_rotation(st["sats"][k], (st["rho"][k] - clock) / gnss.C)
                 d = p0 - sat
-                f0 = np.linalg.norm(d) - (st["rho"][k] - st["clock_bias"])
+                f0 = np.linalg.norm(d) - (st["rho"][k] - clock)
                 g = R @ (d / np.linalg.norm(d))          # gradient in ENU
                 gh = g[:2]
                 if np.hypot(*gh) < 0.05:                 # satellite within 3° of the zenith
@@ -275,13 +339,24 @@ def _build_class():
             a = self._artists
             r = 90.0 - np.degrees(st["el"])
             x, y = r * np.sin(st["az"]), r * np.cos(st["az"])
-            used = np.zeros(_N_MAX, bool)
+            n_all = len(st["el"])
+            used = np.zeros(n_all, bool)
             used[st["used"]] = True
-            a["usedpts"].set_offsets(np.c_[x[used], y[used]])
-            a["unused"].set_offsets(np.c_[x[~used], y[~used]])
+            bds = np.asarray(st.get("systems", np.array(["G"] * n_all))) == "C"
+            shown = np.degrees(st["el"]) > 0          # (a BeiDou satellite may be below the horizon)
+            a["usedpts"].set_offsets(np.c_[x[used & ~bds], y[used & ~bds]])
+            a["bdspts"].set_offsets(np.c_[x[used & bds], y[used & bds]])
+            a["unused"].set_offsets(np.c_[x[~used & shown], y[~used & shown]])
+            names = st.get("names", [str(k + 1) for k in range(n_all)])
             for k, t in enumerate(a["labels"]):
-                t.set_position((x[k] + 3, y[k] + 3))
-                t.set_visible(bool(used[k]))
+                if k < n_all:
+                    t.set_position((x[k] + 3, y[k] + 3))
+                    t.set_text(names[k])
+                t.set_visible(bool(k < n_all and used[k]))
+            if bool(bds.any()) != a["sky_with_bds"]:
+                a["sky_with_bds"] = bool(bds.any())
+                hs = [a["mask"], a["unused"], a["usedpts"]] + ([a["bdspts"]] if bds.any() else [])
+                a["sky"].legend(handles=hs, **a["sky_legend"])
             th = np.linspace(0, 2 * np.pi, 121)
             rm = 90.0 - st["values"]["elevation_mask_deg"]
             a["mask"].set_data(rm * np.sin(th), rm * np.cos(th))
@@ -296,9 +371,10 @@ def _build_class():
                 a["msg"].set_text("")
                 e = st["error_enu"]
                 half = max(25.0, 1.6 * float(np.hypot(e[0], e[1])))
-                for ln, (pt, dr) in zip(a["lines"], self.range_lines(st).values()):
+                for ln, (k, (pt, dr)) in zip(a["lines"], self.range_lines(st).items()):
                     ends = np.array([pt - 4 * half * dr, pt + 4 * half * dr])
                     ln.set_data(ends[:, 0], ends[:, 1])
+                    ln.set_color("tab:orange" if k > _N_MAX else "tab:blue")
                 a["fixpt"].set_data([e[0]], [e[1]])
             ax2.set_xlim(-half, half)
             ax2.set_ylim(-half, half)
@@ -331,7 +407,8 @@ def pseudorange_widget(rng=None, **kwargs):
     **kwargs
         Initial control values: ``n_sats``, ``elevation_mask_deg``, ``sky``,
         ``rotate_deg``, ``clock_bias_us``, ``noise_m``, ``iono``, ``iono_model``,
-        ``estimate_clock``; and ``render=False`` to skip drawing.
+        ``estimate_clock``, ``beidou`` (add a simulated BeiDou sky: GEO, IGSO and MEO
+        satellites, one more unknown, the inter-system bias); and ``render=False`` to skip drawing.
 
     Returns
     -------
