@@ -666,7 +666,7 @@ def _read_nav3(path: Path, raw: bytes) -> BroadcastEphemerides:
             if parts[:1] == ["EPH"] and len(parts) >= 3 and parts[1][0] in _KEPLER_SYSTEMS \
                     and parts[2] in ("LNAV", "D1", "D2", "INAV", "FNAV"):
                 recs.append(_nav_record(lines[i + 1:j]))
-            elif parts[:1] == ["ION"] and len(parts) >= 3 and parts[2] in ("LNAV", "D1", "D2"):
+            elif parts[:1] == ["ION"] and len(parts) >= 3 and parts[2] in ("LNAV", "D1", "D2", "D1D2"):
                 blk = lines[i + 1:j]
                 vals = [_f(blk[0][23 + 19 * k:42 + 19 * k]) for k in range(3)] if blk else []
                 for ln in blk[1:]:

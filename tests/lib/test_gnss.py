@@ -827,7 +827,10 @@ def test_rinex4_navigation_records(tmp_path):
         i = j
     body += ["> ION G01 LNAV", "    2022 01 01 00 00 00 1.117600000000E-08-7.450600000000E-09-5.960500000000E-08",
              "     1.192100000000E-07 1.167400000000E+05-2.293800000000E+05-1.310700000000E+05",
-             "     1.048600000000E+06 0.000000000000E+00"]
+             "     1.048600000000E+06 0.000000000000E+00",
+             "> ION C01 D1D2", "    2022 01 01 00 00 00 1.490100000000E-08 7.450600000000E-09-4.172300000000E-07",
+             "     7.152600000000E-07 1.187800000000E+05 3.113000000000E+05-3.670000000000E+06",
+             "     3.604500000000E+06 0.000000000000E+00"]
     p = tmp_path / "v4.rnx"
     p.write_text("\n".join(head + body) + "\n")
     a, b = gnss.read_rinex_nav(v3), gnss.read_rinex_nav(p)
@@ -837,6 +840,8 @@ def test_rinex4_navigation_records(tmp_path):
         assert np.array_equal(getattr(a, f), getattr(b, f), equal_nan=True), f
     assert np.allclose(b.alpha, [1.1176e-08, -7.4506e-09, -5.9605e-08, 1.1921e-07])
     assert np.allclose(b.beta, [1.1674e05, -2.2938e05, -1.3107e05, 1.0486e06])
+    assert np.allclose(b.bds_alpha, [1.4901e-08, 7.4506e-09, -4.1723e-07, 7.1526e-07])
+    assert np.allclose(b.bds_beta, [1.1878e05, 3.1130e05, -3.6700e06, 3.6045e06])
 
 
 def test_rinex2_still_refuses_other_files(tmp_path):
