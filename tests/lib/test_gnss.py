@@ -1130,3 +1130,28 @@ def test_rinex3_obs_continuation_events_and_blank_fields(tmp_path):
     bad.write_text("\n".join(hdr[:4] + [h("G    3 C1C L1C", "SYS / # / OBS TYPES")] + hdr[6:] + body) + "\n")
     with pytest.raises(ValueError, match="announces 3"):
         gnss.read_rinex_obs(bad)
+
+
+def test_solve_position_raim_across_systems():
+    rng = np.random.default_rng(11)
+    truth = gnss.geodetic_to_ecef([np.radians(39.9), np.radians(116.4), 60.0])
+    sats = gnss.random_constellation(truth, 12, rng=rng)
+    sy = np.array(list("GGGGCCCCEEEE"))
+    rho = gnss.pseudorange(sats, truth, 800.0) + np.where(sy == "C", 20.0, 0.0) + rng.normal(0.0, 0.5, 12)
+    rho[6] += 60.0                                             # a faulty BeiDou satellite
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        plain = gnss.solve_position(sats, rho, systems=sy, sigma=1.0)
+        fix = gnss.solve_position(sats, rho, systems=sy, sigma=1.0, raim=True)
+    assert not plain.chi2_ok and fix.chi2_ok and fix.excluded == [6]
+    assert np.linalg.norm(fix.position - truth) < 3.0 < np.linalg.norm(plain.position - truth)
+    assert fix.isb["C"] == pytest.approx(20.0, abs=3.0)
+    # a system with a single satellite: its range error is absorbed by that system's bias
+    sy1 = np.array(list("GGGGGGGGGGGC"))
+    rho1 = gnss.pseudorange(sats, truth, 800.0) + rng.normal(0.0, 0.5, 12)
+    rho1[11] += 80.0
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        f1 = gnss.solve_position(sats, rho1, systems=sy1, sigma=1.0, raim=True)
+    # (nothing for RAIM to detect, and the fix is unharmed: the limit of one satellite per extra system)
+    assert np.linalg.norm(f1.position - truth) < 3.0 and f1.isb["C"] == pytest.approx(80.0, abs=3.0)
