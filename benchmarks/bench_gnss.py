@@ -14,6 +14,12 @@ measured in the same process:
 For scale, when RTKLIB's ``rnx2rtkp`` is on the PATH (Debian: ``apt-get install rtklib``),
 the same file solved by it as a whole process, reading included, with the option file
 shipped in ``data/gnss/geonet_2005/rtklib/``; and ours with reading included, to compare.
+
+Multi-GNSS (RINEX 3): one hour of IGS station TLSE (GPS + Galileo + BeiDou, 120 epochs, the
+gzip observation file and the day's 8.5 MB mixed navigation file in its zip), solved with
+``systems="GEC"``: epochs per second once read, with reading included (in this process), and
+as a whole process (a fresh Python interpreter: start-up and imports included), each against
+``rnx2rtkp`` with ``data/gnss/tlse_2022_multignss/rtklib/spp_GEC.conf`` on the same files, as a ratio.
 """
 
 from __future__ import annotations
@@ -170,5 +176,63 @@ def main():
     print(f", RTKLIB rnx2rtkp {rtk:,.0f} epochs/s (whole process): {whole / rtk:.1f}×")
 
 
+def child_cpu_rate(cmd, n_items, repeat=3):
+    """Items per CPU second (user + system of the process and its children), best of ``repeat`` runs."""
+    import resource
+
+    best = np.inf
+    for _ in range(repeat):
+        r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        subprocess.run(cmd, capture_output=True, check=True)
+        r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        best = min(best, (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime))
+    return n_items / best
+
+
+def multi_gnss():
+    """RINEX 3 multi-GNSS SPP (TLSE, GEC) against rnx2rtkp as a whole process."""
+    tl = datasets.load_tlse_2022()
+    t0 = time.perf_counter()
+    obs = gnss.read_rinex_obs(tl.obs)
+    t_obs = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    nav = gnss.read_rinex_nav(tl.nav)
+    t_nav = time.perf_counter() - t0
+    M = len(obs.tow)
+    solved = best_rate(lambda: gnss.single_point_positions(obs, nav, systems="GEC", weights="ura"), M)
+    whole = best_rate(lambda: gnss.single_point_positions(tl.obs, tl.nav, systems="GEC", weights="ura"), M,
+                      repeat=3)
+    lib = str(Path(__file__).resolve().parents[1] / "lib")
+    # An installed package runs from compiled bytecode; this machine sets PYTHONDONTWRITEBYTECODE, so
+    # compile the library once (into the git-ignored __pycache__) as an installation would.
+    import compileall
+
+    compileall.compile_dir(str(Path(lib) / "mcsensors"), quiet=1)
+    script = ("import sys; sys.path.insert(0, %r); from mcsensors import datasets, gnss; "
+              "tl = datasets.load_tlse_2022(); "
+              "gnss.single_point_positions(tl.obs, tl.nav, systems='GEC', weights='ura')" % lib)
+    ours_cmd = [sys.executable, "-c", script]
+    proc = best_rate(lambda: subprocess.run(ours_cmd, capture_output=True, check=True), M, repeat=3)
+    proc_cpu = child_cpu_rate(ours_cmd, M)
+    print(f"\nRINEX 3 multi-GNSS (TLSE, GPS + Galileo + BeiDou, {M} epochs): reading observations "
+          f"{t_obs * 1e3:.0f} ms, navigation (8.5 MB, zip) {t_nav * 1e3:.0f} ms (own readers)")
+    print(f"single_point_positions(systems='GEC'): {solved:,.0f} epochs/s once read; "
+          f"{whole:,.0f} epochs/s reading included; {proc:,.0f} epochs/s as a whole Python process")
+    rnx2rtkp = shutil.which("rnx2rtkp")
+    if rnx2rtkp is None:
+        print("rnx2rtkp not installed (apt-get install rtklib) for RTKLIB's rate")
+        return
+    with tempfile.TemporaryDirectory() as tmp:
+        cmd = [rnx2rtkp, "-k", str(tl.source / "rtklib" / "spp_GEC.conf"), "-o", str(Path(tmp) / "out.pos"),
+               str(tl.obs), str(tl.nav)]
+        rtk = best_rate(lambda: subprocess.run(cmd, capture_output=True, check=True), M, repeat=3)
+        rtk_cpu = child_cpu_rate(cmd, M)
+    print(f"RTKLIB rnx2rtkp (same files, spp_GEC.conf, whole process): {rtk:,.0f} epochs/s")
+    print(f"ratio, ours / rnx2rtkp: reading included {whole / rtk:.1f}×, as a whole process {proc / rtk:.1f}×")
+    print(f"whole processes in CPU time (user + system, children included; steadier on a loaded machine): "
+          f"ours {proc_cpu:,.0f} epochs per CPU second, rnx2rtkp {rtk_cpu:,.0f}: {proc_cpu / rtk_cpu:.1f}×")
+
+
 if __name__ == "__main__":
     main()
+    multi_gnss()
