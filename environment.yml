@@ -17,8 +17,11 @@ dependencies:
   - jupyterlab>=4.2,<5
   - nbgrader>=0.9,<0.10
   - pyulog>=1.0
+  - pyserial>=3.5
+  - tqdm>=4.66
   - pip:
       - opencv-python-headless>=4.9
       - georinex>=1.16
       - pygeomag>=1.1
+      - pymavlink>=2.4.41
       - -e .
