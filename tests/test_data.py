@@ -2,6 +2,7 @@
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from mcsensors import datasets
@@ -51,3 +52,12 @@ def test_xsens_loader():
     rec = datasets.load_imu_tk_xsens()
     assert rec.acc.shape == rec.gyro.shape == (51175, 3)
     assert abs((rec.t[-1] - rec.t[0]) - 511.7) < 1.0
+
+
+def test_hcsr04_loader_reads_every_row():
+    b = datasets.load_hcsr04_bench()
+    assert b.reading.shape == b.truth.shape == (29,)
+    assert b.truth[0] == pytest.approx(0.003175) and b.reading[0] == pytest.approx(0.0576)
+    assert np.all(np.diff(b.truth) > 0)
+    assert b.repeatability.tolist() == pytest.approx([0.5997, 0.5943, 0.5955, 0.5997, 0.5984])
+    assert b.drift[3][-1] == pytest.approx(0.5983) and b.drift_minutes[3] == 5.0

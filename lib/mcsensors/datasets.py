@@ -98,12 +98,17 @@ def verify_checksums() -> dict[str, str]:
 
 @dataclass
 class ImuRecording:
-    """A three-axis recording: time stamps ``t`` (s, shape ``(N,)``) and samples ``(N, 3)``."""
+    """A three-axis recording: time stamps ``t`` (s, shape ``(N,)``) and samples ``(N, 3)``.
+
+    ``temp_c`` (°C, shape ``(N,)``) and ``mag`` ``(N, 3)`` when the source has them.
+    """
 
     t: np.ndarray
     acc: np.ndarray
     gyro: np.ndarray
     source: Path
+    temp_c: np.ndarray | None = None
+    mag: np.ndarray | None = None
 
 
 def load_imu_tk_xsens() -> ImuRecording:
@@ -568,3 +573,180 @@ def load_scan_360() -> LaserScan:
 
 __all__ += ["HeightFlight", "load_px4_flight_lidarlite", "StaticBaro", "load_ms5611_static",
             "StaticRange", "load_vl53l0x_static", "LaserScan", "load_scan_360"]
+
+
+# ---- ArduPilot DataFlash log (sections 1–3, 9) ------------------------------------------------
+
+@dataclass
+class BaroRecording:
+    """A barometer: ``t`` (s), ``alt`` (m, relative to the first reading), ``pressure`` (Pa), ``temp_c`` (°C)."""
+
+    t: np.ndarray
+    alt: np.ndarray
+    pressure: np.ndarray
+    temp_c: np.ndarray
+
+
+@dataclass
+class ArdupilotLog:
+    """An ArduPilot DataFlash log in the course's arrays and units.
+
+    ``imu``: one :class:`ImuRecording` per IMU (``t`` s, ``acc`` m/s² and ``gyro`` rad/s as
+    ArduPilot calibrated them, body frame FRD, ``temp_c`` °C); ``mag``: one
+    :class:`MagRecording` per compass (``unit`` ``"mGa"``, milligauss, *after* ArduPilot's
+    offsets and soft-iron matrix); ``baro``: :class:`BaroRecording`; ``gps``: the ``GPS``
+    columns (``Lat``/``Lng`` deg, ``Alt`` m, ``Spd`` m/s, ``NSats``, ``Status``, ``t`` s);
+    ``params``: all parameters; ``t_rest``: a window (s) in which the vehicle rests;
+    ``t_takeoff``: when the throttle first exceeds 20 %; ``dataflash``: everything the log
+    holds (:class:`mcsensors.mavlink.DataflashLog`).
+    """
+
+    imu: tuple
+    mag: tuple
+    baro: BaroRecording
+    gps: dict
+    params: dict
+    t_rest: tuple
+    t_takeoff: float
+    version: str
+    dataflash: object
+    source: Path
+
+
+def _copy_arrays(d):
+    return {k: v.copy() for k, v in d.items()}
+
+
+def _read_dataflash_cached(p):
+    from . import mavlink
+
+    key = (str(p), p.stat().st_mtime_ns)
+    if _DATAFLASH_CACHE.get("key") != key:
+        types = ["IMU", "IMU2", "IMU3", "MAG", "MAG2", "MAG3", "BARO", "GPS", "CTUN", "ATT", "MODE"]
+        _DATAFLASH_CACHE.update(key=key, log=mavlink.read_dataflash(p, types))
+    return _DATAFLASH_CACHE["log"]
+
+
+_DATAFLASH_CACHE: dict = {}
+
+
+def load_ardupilot_pixhawk_dataflash() -> ArdupilotLog:
+    """ArduCopter 3.3 on a Pixhawk: three IMUs with temperatures, BARO, GPS, MAG and 491 parameters (real).
+
+    ``log171.bin`` of dronekit-la-testdata (CC BY-SA 3.0), read with pymavlink
+    (:func:`mcsensors.mavlink.read_dataflash`; the first call takes about 3 s, later calls reuse
+    it). Board time 11.5–254 s: at rest on the ground (``t_rest``, 30–70 s) while IMU3 warms,
+    then armed and flown from about 75 s. Each IMU at 50 Hz; IMU 25.6 → 30.4 °C, IMU2
+    27.6 → 32.3 °C, IMU3 25.6 → 41.8 °C. See ``data/imu/ardupilot_pixhawk_dataflash/SOURCE.md``.
+
+    Examples
+    --------
+    >>> log = load_ardupilot_pixhawk_dataflash()
+    >>> len(log.imu), log.imu[2].acc.shape, log.version
+    (3, (11916, 3), 'APM:Copter V3.3-dev (ae3192b8)')
+    >>> round(float(log.imu[2].temp_c[-1]), 1), round(log.t_takeoff, 1), log.mag[0].unit
+    (41.8, 74.7, 'mGa')
+    """
+    folder = path("imu", "ardupilot_pixhawk_dataflash")
+    df = _read_dataflash_cached(folder / "log171.bin")
+    imus = []
+    for name in ("IMU", "IMU2", "IMU3"):
+        m = df[name]
+        imus.append(ImuRecording(t=m["t"].copy(), acc=df.vector(name, "Acc"), gyro=df.vector(name, "Gyr"),
+                                 source=folder, temp_c=m["Temp"].copy()))
+    mags = []
+    for name in ("MAG", "MAG2", "MAG3"):
+        if name in df.messages:
+            t = df[name]["t"].copy()
+            mags.append(MagRecording(t=t, mag=df.vector(name, "Mag"), unit="mGa",
+                                     rate=float((len(t) - 1) / (t[-1] - t[0])), source=folder))
+    b = df["BARO"]
+    baro = BaroRecording(t=b["t"].copy(), alt=b["Alt"].copy(), pressure=b["Press"].copy(), temp_c=b["Temp"].copy())
+    ctun = df["CTUN"]
+    up = np.flatnonzero(ctun["ThrOut"] > 0.2)
+    version = next((s for s in df.text if s.startswith(("APM:", "ArduCopter", "ArduPlane", "ArduRover"))), "")
+    return ArdupilotLog(imu=tuple(imus), mag=tuple(mags), baro=baro, gps=_copy_arrays(df["GPS"]),
+                        params=dict(df.params), t_rest=(30.0, 70.0),
+                        t_takeoff=float(ctun["t"][up[0]]) if len(up) else float("nan"),
+                        version=version, dataflash=df, source=folder)
+
+
+__all__ += ["BaroRecording", "ArdupilotLog", "load_ardupilot_pixhawk_dataflash"]
+
+
+# ---- HC-SR04 bench test (section 4) -----------------------------------------------------------
+
+@dataclass
+class RangeBench:
+    """A range finder against a tape measure: ``reading`` and ``truth`` (m, same length).
+
+    ``repeatability``: readings (m) of five separate set-ups at about the same distance;
+    ``drift``: ``{period: readings (m)}``, the sensor left in place; ``drift_minutes``:
+    when each period started; ``assumed_speed``: the speed of sound the logger's conversion
+    implies (m/s): ``pulseIn / 58.00`` µs per cm is ``2 cm / 58 µs`` = 344.8 m/s, although the
+    sketch's comment says 340 m/s.
+    """
+
+    reading: np.ndarray
+    truth: np.ndarray
+    repeatability: np.ndarray
+    drift: dict
+    drift_minutes: dict
+    assumed_speed: float
+    source: Path
+
+
+def load_hcsr04_bench() -> RangeBench:
+    """An HC-SR04 on a bench, read by an Arduino (``pulseIn / 58``): 29 distances, repeatability, drift (real).
+
+    From ElijahWeddle/MRE_320 (MIT). Truth from a tape measure, 0.3175 cm to 396.24 cm (inch
+    marks); readings in cm converted to m here. Below about 5 cm the sensor is blind; near
+    0.7–1.5 m a few rows read low (off-axis echoes). Five set-ups at about 60 cm, and three
+    periods at 0, 2.5 and 5 min. Air temperature not logged. See
+    ``data/ultrasonic/hcsr04_bench/SOURCE.md``.
+
+    Examples
+    --------
+    >>> b = load_hcsr04_bench()
+    >>> len(b.truth), round(float(b.truth[-1]), 4), len(b.repeatability), [len(v) for v in b.drift.values()]
+    (29, 3.9624, 5, [10, 8, 6])
+    """
+    folder = path("ultrasonic", "hcsr04_bench")
+    f = folder / "HCSR04_data.md"
+    lines = [ln.strip() for ln in f.read_text().splitlines()]
+    section, rows, rep, drift, period = None, [], [], {}, None
+    for ln in lines:
+        low = ln.lower()
+        if "accuracy data" in low:
+            section = "acc"
+        elif "repeatability" in low:
+            section = "rep"
+        elif "drift data" in low:
+            section = "drift"
+        elif low.startswith("period") and section == "drift" and low.split()[-1].isdigit():
+            period = int(low.split()[-1])
+            drift[period] = []
+        else:
+            parts = ln.replace("\t", " ").split()
+            try:
+                vals = [float(v) for v in parts]
+            except ValueError:
+                continue
+            if not vals:
+                continue
+            if section == "acc" and len(vals) == 2:
+                rows.append(vals)
+            elif section == "rep" and len(vals) == 1:
+                rep.append(vals[0])
+            elif section == "drift" and period is not None and len(vals) == 1:
+                drift[period].append(vals[0])
+    if len(rows) != 29 or len(rep) != 5 or sorted(drift) != [1, 2, 3]:
+        raise ValueError(f"{f}: expected 29 accuracy rows, 5 repeatability readings and drift periods 1–3, "
+                         f"found {len(rows)}, {len(rep)} and {sorted(drift)}")
+    a = np.array(rows) * 1e-2
+    return RangeBench(reading=a[:, 0], truth=a[:, 1], repeatability=np.array(rep) * 1e-2,
+                      drift={k: np.array(v) * 1e-2 for k, v in drift.items()},
+                      drift_minutes={1: 0.0, 2: 2.5, 3: 5.0}, assumed_speed=2e-2 / 58e-6, source=folder)
+
+
+__all__ += ["RangeBench", "load_hcsr04_bench"]

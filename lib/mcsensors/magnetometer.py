@@ -1357,3 +1357,101 @@ def heading(m, f=None, *, theta=None, phi=None, declination: float = 0.0):
         raise ValueError("heading needs the specific force f, or both theta and phi")
     mh = tilt_compensate(m, theta, phi)
     return wrap_angle(np.arctan2(-mh[..., 1], mh[..., 0]) + declination)
+
+
+# ---- ArduPilot's compass parameters ---------------------------------------------------------------
+
+_AP_SUFFIX = {0: "", 1: "2", 2: "3"}
+
+
+def _ap_names(instance):
+    if instance not in _AP_SUFFIX:
+        raise ValueError(f"ArduPilot has compass instances 0, 1 and 2, got {instance!r}")
+    s = _AP_SUFFIX[instance]
+    return ([f"COMPASS_OFS{s}_{ax}" for ax in "XYZ"], [f"COMPASS_DIA{s}_{ax}" for ax in "XYZ"],
+            [f"COMPASS_ODI{s}_{ax}" for ax in "XYZ"])
+
+
+def to_ardupilot(cal: MagCalibration, instance: int = 0) -> dict:
+    """ArduPilot's ``COMPASS_OFS*``, ``COMPASS_DIA*``, ``COMPASS_ODI*`` for a calibration.
+
+    ArduPilot corrects a reading (milligauss) as ``M (m' + ofs)`` with the symmetric
+    ``M = [[DIA_X, ODI_X, ODI_Y], [ODI_X, DIA_Y, ODI_Z], [ODI_Y, ODI_Z, DIA_Z]]``: the lecture's
+    ``T_c K_c (m'_m + b'_c)`` with **the same sign** of the offset, ``ofs = b'_c`` (unlike its
+    accelerometer, which subtracts). ``M`` keeps the sensor's unit, so it is the calibration's
+    :attr:`MagCalibration.soft_iron` (``T_c K_c`` rescaled by ``radius / field_norm``). Only a
+    symmetric ``T_c K_c`` fits (models ``"ellipsoid"``, ``"sphere"``, ``"diagonal"``).
+
+    Examples
+    --------
+    >>> rng = np.random.default_rng(1)
+    >>> raw = simulate_raw(field_directions(400, rng=rng), field=500.0, hard_iron=[-97, 118, 213],
+    ...                    noise_std=0.5, rng=rng)
+    >>> p = to_ardupilot(calibrate(raw, model="ellipsoid"))
+    >>> [round(p[f"COMPASS_OFS_{ax}"]) for ax in "XYZ"]
+    [97, -118, -213]
+    """
+    A = cal.soft_iron
+    if not np.allclose(A, A.T, atol=1e-9 * np.abs(A).max()):
+        raise ValueError(f"ArduPilot stores a symmetric correction matrix, but model {cal.model!r} gave a "
+                         "non-symmetric T_c K_c: calibrate with model='ellipsoid' (or 'diagonal') for it")
+    ofs, dia, odi = _ap_names(instance)
+    out = {n: float(v) for n, v in zip(ofs, cal.b)}
+    out.update({n: float(v) for n, v in zip(dia, np.diag(A))})
+    out.update({n: float(v) for n, v in zip(odi, (A[0, 1], A[0, 2], A[1, 2]))})
+    return out
+
+
+def from_ardupilot(params: dict, instance: int = 0, field_norm: float = 1.0) -> MagCalibration:
+    """The lecture's ``T_c K_c``, ``b'_c`` from ArduPilot's compass parameters (inverse of :func:`to_ardupilot`).
+
+    Parameters
+    ----------
+    params : dict
+        ArduPilot parameters (for instance ``read_dataflash(...).params``); ``COMPASS_OFS*`` are
+        required, ``COMPASS_DIA*`` / ``COMPASS_ODI*`` default to the identity (older firmware,
+        or ``DIA`` all zero, which ArduPilot also reads as the identity).
+    instance : {0, 1, 2}
+    field_norm : float
+        The norm ArduPilot's corrected field has (the local field in milligauss, e.g. the mean
+        norm of the log's ``MAG`` readings). It sets ``target_norm`` and ``radius`` only (both
+        equal to it, so that ``soft_iron`` is ``M`` again); ``apply`` gives milligauss either way.
+
+    Returns
+    -------
+    MagCalibration
+        Model ``"ellipsoid"``, ``T_c K_c = M``, ``b'_c = COMPASS_OFS``.
+
+    Examples
+    --------
+    >>> p = {"COMPASS_OFS_X": -97.8, "COMPASS_OFS_Y": 118.1, "COMPASS_OFS_Z": 213.2}
+    >>> cal = from_ardupilot(p)
+    >>> cal.b.tolist(), cal.apply([[100.0, 0.0, 0.0]]).round(1).tolist()
+    ([-97.8, 118.1, 213.2], [[2.2, 118.1, 213.2]])
+    """
+    ofs, dia, odi = _ap_names(instance)
+    try:
+        b = np.array([float(params[n]) for n in ofs])
+    except KeyError as e:
+        raise ValueError(f"ArduPilot parameter {e.args[0]} is missing (is compass {instance} configured?)") from None
+    d = np.array([float(params.get(n, 1.0)) for n in dia])
+    o = np.array([float(params.get(n, 0.0)) for n in odi])
+    if np.all(d == 0):
+        d = np.ones(3)
+    M = np.array([[d[0], o[0], o[1]], [o[0], d[1], o[2]], [o[1], o[2], d[2]]])
+    if not np.all(np.linalg.eigvalsh(M) > 0):
+        raise ValueError(f"COMPASS_DIA/ODI of instance {instance} do not form a positive definite matrix: {M.tolist()}")
+    target = float(field_norm)
+    if not (np.isfinite(target) and target > 0):
+        raise ValueError(f"field_norm must be a positive number (milligauss), got {field_norm!r}")
+    # M keeps milligauss: T K = M, and radius = target_norm makes soft_iron = M (to_ardupilot's inverse).
+    params_e = ellipsoid_params(M, b)
+    T, K, bb = _split(params_e, "ellipsoid")
+    n = 9
+    return MagCalibration(model="ellipsoid", params=params_e, param_names=PARAM_NAMES["ellipsoid"], T=T, K=K,
+                          b=bb, target_norm=target, residuals=np.zeros(0), cost_before=np.nan,
+                          cost_after=np.nan, std=np.full(n, np.inf), covariance=np.full((n, n), np.nan),
+                          singular_values=np.full(n, np.nan), rank=n, radius=target)
+
+
+__all__ += ["to_ardupilot", "from_ardupilot"]

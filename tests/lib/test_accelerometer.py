@@ -289,3 +289,24 @@ def test_to_dict_is_json_safe_and_round_trips():
     back = TriaxialCalibration.from_dict(d)
     np.testing.assert_allclose(back.apply(raw), cal.apply(raw))
     np.testing.assert_allclose(back.std, cal.std)
+
+
+def test_from_ardupilot_on_the_real_logs_parameters():
+    """ArduCopter 3.3's stored INS_ACC*OFFS/SCAL: the lecture's b' = -OFFS, K = diag(SCAL), and back."""
+    from mcsensors import datasets
+
+    log = datasets.load_ardupilot_pixhawk_dataflash()
+    for i, prefix in enumerate(("INS_ACC", "INS_ACC2", "INS_ACC3")):
+        cal = acc.from_ardupilot(log.params, instance=i)
+        off = np.array([log.params[f"{prefix}OFFS_{ax}"] for ax in "XYZ"])
+        scl = np.array([log.params[f"{prefix}SCAL_{ax}"] for ax in "XYZ"])
+        np.testing.assert_array_equal(cal.b, -off)
+        np.testing.assert_array_equal(np.diag(cal.K), scl)
+        back = acc.to_ardupilot(cal, instance=i)
+        assert back == {k: log.params[k] for k in back}                # exactly the log's values
+        # the lecture's T K (a' + b') is ArduPilot's (a' - OFFS) * SCAL
+        raw = np.array([[0.3, -0.5, -9.2]])
+        np.testing.assert_allclose(cal.apply(raw), (raw - off) * scl)
+    assert acc.from_ardupilot(log.params, 1).b[2] == pytest.approx(-1.2784321)   # IMU2's large z offset
+    with pytest.raises(ValueError, match="instances"):
+        acc.from_ardupilot(log.params, instance=3)

@@ -544,3 +544,48 @@ def test_px4_bench_log_has_too_little_coverage():
     assert any("radius" in r for r in cal.quality.reasons)
     with pytest.raises(ValueError):
         mag.calibrate(rec.mag, model="ellipsoid")
+
+
+# ---- ArduPilot's compass parameters ---------------------------------------------------------------
+
+def test_ardupilot_compass_parameters_round_trip_on_the_real_log():
+    log = datasets.load_ardupilot_pixhawk_dataflash()
+    for i, s in enumerate(("", "2")):
+        field = float(np.linalg.norm(log.mag[i].mag, axis=1).mean())
+        cal = mag.from_ardupilot(log.params, instance=i, field_norm=field)
+        np.testing.assert_array_equal(cal.b, [log.params[f"COMPASS_OFS{s}_{ax}"] for ax in "XYZ"])
+        M = cal.A
+        np.testing.assert_allclose(np.diag(M), [log.params[f"COMPASS_DIA{s}_{ax}"] for ax in "XYZ"])
+        assert M[0, 1] == pytest.approx(log.params[f"COMPASS_ODI{s}_X"])
+        assert M[1, 2] == pytest.approx(log.params[f"COMPASS_ODI{s}_Z"])
+        back = mag.to_ardupilot(cal, instance=i)
+        for k, v in back.items():
+            assert v == pytest.approx(log.params[k], rel=1e-12, abs=1e-12), k
+        # ArduPilot's correction M (m' + ofs) is the lecture's T_c K_c (m' + b'_c)
+        raw = np.array([[300.0, -50.0, -500.0]])
+        np.testing.assert_allclose(cal.apply(raw), (raw + cal.b) @ M.T)
+        assert cal.target_norm == cal.radius == pytest.approx(field)
+    # the log's MAG rows carry the offsets in use (whole milligauss)
+    assert log.dataflash["MAG"]["OfsX"][0] == int(log.params["COMPASS_OFS_X"])
+
+
+def test_ardupilot_compass_round_trip_of_a_fit():
+    rng = np.random.default_rng(19)
+    soft = np.array([[1.05, 0.02, 0.0], [0.02, 0.97, -0.01], [0.0, -0.01, 1.0]])
+    raw = mag.simulate_raw(mag.field_directions(600, rng=rng), field=550.0, hard_iron=[-120, 80, 200],
+                           soft_iron=soft, noise_std=0.5, rng=rng)
+    cal = mag.calibrate(raw, model="ellipsoid")
+    p = mag.to_ardupilot(cal, instance=1)
+    np.testing.assert_allclose([p[f"COMPASS_OFS2_{ax}"] for ax in "XYZ"], [120, -80, -200], atol=1.0)
+    back = mag.from_ardupilot(p, instance=1, field_norm=cal.radius)
+    # ArduPilot keeps milligauss: its output is the lecture's normalised field times the radius
+    np.testing.assert_allclose(back.apply(raw), cal.apply(raw) * cal.radius, rtol=1e-9)
+    assert mag.to_ardupilot(back, instance=1) == pytest.approx(p)
+    with pytest.raises(ValueError, match="instances"):
+        mag.to_ardupilot(cal, instance=5)
+    with pytest.raises(ValueError, match="missing"):
+        mag.from_ardupilot({}, instance=0)
+    with pytest.raises(ValueError, match="positive definite"):
+        mag.from_ardupilot({**p, "COMPASS_DIA2_X": -1.0}, instance=1)
+    with pytest.raises(ValueError, match="field_norm"):
+        mag.from_ardupilot(p, instance=1, field_norm=0.0)
