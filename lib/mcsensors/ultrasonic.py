@@ -581,3 +581,174 @@ def recover_height(t, d, theta, phi, *, min_range, max_range, max_tilt=MAX_TILT,
         raise ValueError("no valid reading in the log (all lost, out of range or too tilted)")
     h_ok = height_from_range(d[ok], np.asarray(theta)[ok], np.asarray(phi)[ok], max_tilt=max_tilt)
     return HeightEstimate(t=t, height=np.interp(t, t[ok], h_ok), valid=ok)
+
+
+# ---- bench calibration against a tape measure -----------------------------------------------------
+
+def temperature_of_speed(speed):
+    """The air temperature (°C) at which :func:`speed_of_sound` equals ``speed`` (m/s).
+
+    Useful to read a fixed speed that firmware assumes as a temperature.
+
+    Examples
+    --------
+    >>> round(float(temperature_of_speed(340.0)), 1), round(float(temperature_of_speed(2e-2 / 58e-6)), 1)
+    (14.5, 22.8)
+    """
+    v = _array(speed, "speed (m/s)")
+    if (v <= 0).any():
+        raise ValueError(f"speed must be positive (m/s), got {speed}")
+    return _KELVIN * ((v / SPEED_OF_SOUND_0C) ** 2 - 1.0)
+
+
+@dataclass
+class RangeCalibration:
+    """A range finder's ``reading = scale · truth + offset`` (m), fitted robustly.
+
+    Attributes
+    ----------
+    scale, offset : float
+        The fitted line (``offset`` in m).
+    used : ndarray of bool
+        The rows that entered the fit (outside the blind zone, finite).
+    inliers : ndarray of bool
+        Used rows whose residual is within ``threshold`` of the line.
+    residuals : ndarray
+        ``reading − (scale · truth + offset)`` for every row (m).
+    sigma : float
+        Robust standard deviation of the residuals of the inliers (1.4826 × MAD, m).
+    threshold : float
+        The outlier threshold (m).
+    """
+
+    scale: float
+    offset: float
+    used: np.ndarray
+    inliers: np.ndarray
+    residuals: np.ndarray
+    sigma: float
+    threshold: float
+
+    @property
+    def outliers(self) -> np.ndarray:
+        """Used rows that are not inliers."""
+        return self.used & ~self.inliers
+
+    def correct(self, reading) -> np.ndarray:
+        """Distance (m) from a reading: ``(reading − offset) / scale``."""
+        return (_array(reading, "reading (m)") - self.offset) / self.scale
+
+
+def _mad_sigma(r):
+    return 1.4826 * float(np.median(np.abs(r - np.median(r))))
+
+
+def fit_range(reading, truth, *, min_range: float = 0.05, loss: str = "soft_l1", f_scale: float = 0.01,
+              k: float = 3.0, min_threshold: float = 0.005) -> RangeCalibration:
+    """Fit ``reading = scale · truth + offset`` against a ground truth, robust to outliers.
+
+    Rows with ``truth < min_range`` (the blind zone) are left out. The line is fitted with
+    :func:`scipy.optimize.least_squares` and a robust ``loss`` (``"soft_l1"``, ``"huber"``,
+    ``"cauchy"``, or ``"linear"`` for ordinary least squares), started from the ordinary fit;
+    a row is an outlier when its residual exceeds ``max(k · σ, min_threshold)``, with ``σ``
+    the robust (MAD) spread of the residuals. The line is then refitted by ordinary least
+    squares on the inliers, so outliers have no weight at all.
+
+    Parameters
+    ----------
+    reading, truth : array_like, shape (N,)
+        Sensor readings and true distances (m).
+    min_range : float
+        Lower end of the usable range (m): the sensor's blind zone lies below it.
+    loss, f_scale : str, float
+        The robust loss and its scale (m): residuals much larger than ``f_scale`` count
+        little (``soft_l1``) or almost nothing (``cauchy``).
+    k, min_threshold : float
+        The outlier threshold ``max(k σ, min_threshold)`` (m).
+
+    Returns
+    -------
+    RangeCalibration
+
+    Raises
+    ------
+    ValueError
+        Lengths differ, NaN, negative truth, fewer than three usable rows, or all truths equal.
+
+    Examples
+    --------
+    >>> truth = np.linspace(0.1, 3.0, 12)
+    >>> reading = 1.01 * truth + 0.02
+    >>> reading[4] -= 0.15                           # an off-axis echo
+    >>> cal = fit_range(reading, truth)
+    >>> round(cal.scale, 4), round(cal.offset, 4), np.flatnonzero(cal.outliers).tolist()
+    (1.01, 0.02, [4])
+    """
+    from scipy.optimize import least_squares
+
+    r = _array(reading, "reading (m)")
+    d = _array(truth, "truth (m)")
+    if r.ndim != 1 or r.shape != d.shape:
+        raise ValueError(f"reading and truth must be 1-D and of the same length, got {r.shape} and {d.shape}")
+    if (d < 0).any():
+        raise ValueError("truth must not be negative (distances in metres)")
+    if loss not in ("linear", "soft_l1", "huber", "cauchy", "arctan"):
+        raise ValueError(f"unknown loss {loss!r}: use 'soft_l1', 'huber', 'cauchy', 'arctan' or 'linear'")
+    if not (f_scale > 0 and k > 0 and min_threshold >= 0):
+        raise ValueError("f_scale and k must be positive and min_threshold not negative")
+    used = d >= min_range
+    if used.sum() < 3:
+        raise ValueError(f"only {int(used.sum())} rows at or beyond min_range={min_range} m: a line needs at "
+                         "least three (measure more distances or lower min_range)")
+    du, ru = d[used], r[used]
+    if np.ptp(du) <= 0:
+        raise ValueError("all usable truths are equal: the scale is not observable; measure several distances")
+    A = np.c_[du, np.ones_like(du)]
+    p0 = np.linalg.lstsq(A, ru, rcond=None)[0]
+    if loss != "linear":
+        p0 = least_squares(lambda p: A @ p - ru, p0, loss=loss, f_scale=f_scale).x
+    res = r - (p0[0] * d + p0[1])
+    sigma = _mad_sigma(res[used])
+    thr = max(k * sigma, min_threshold)
+    inl = used & (np.abs(res) <= thr)
+    if loss != "linear" and inl.sum() >= 3:
+        p = np.linalg.lstsq(np.c_[d[inl], np.ones(inl.sum())], r[inl], rcond=None)[0]
+    else:
+        p = p0
+    res = r - (p[0] * d + p[1])
+    sigma = _mad_sigma(res[inl]) if inl.any() else float("nan")
+    return RangeCalibration(scale=float(p[0]), offset=float(p[1]), used=used, inliers=inl, residuals=res,
+                            sigma=sigma, threshold=thr)
+
+
+def blind_zone(reading, truth, *, rel_tol: float = 0.5) -> tuple[float, float]:
+    """The blind zone of a range finder from a bench test: ``(distance, reading)`` (m).
+
+    Close to the transducer the echo arrives while it still rings, and the readings stop
+    following the distance. A row is *blind* when its reading is off by more than
+    ``rel_tol`` of the true distance. Any reading up to the largest blind reading is
+    ambiguous (it may come from any distance in the zone), so the zone extends to the largest
+    true distance whose reading is that small. Returns that distance and that reading
+    (``(0, 0)`` when no row is blind).
+
+    Examples
+    --------
+    >>> truth = np.array([0.003, 0.006, 0.013, 0.025, 0.051, 0.076, 0.102, 0.2])
+    >>> reading = np.array([0.058, 0.024, 0.057, 0.024, 0.054, 0.079, 0.106, 0.201])
+    >>> blind_zone(reading, truth)
+    (0.051, 0.058)
+    """
+    r = _array(reading, "reading (m)")
+    d = _array(truth, "truth (m)")
+    if r.ndim != 1 or r.shape != d.shape or len(d) == 0:
+        raise ValueError(f"reading and truth must be 1-D and of the same length, got {r.shape} and {d.shape}")
+    if not rel_tol > 0:
+        raise ValueError(f"rel_tol must be positive, got {rel_tol}")
+    blind = np.abs(r - d) > rel_tol * d
+    if not blind.any():
+        return 0.0, 0.0
+    r_amb = float(r[blind].max())
+    return float(d[r <= r_amb].max()), r_amb
+
+
+__all__ += ["temperature_of_speed", "RangeCalibration", "fit_range", "blind_zone"]

@@ -229,3 +229,60 @@ def test_recover_height_error_paths():
         us.recover_height(t, np.full(4, 5.0), 0.0, 0.0, min_range=0.2, max_range=5.0)
     with pytest.raises(ValueError, match="increase"):
         us.recover_height(t[::-1], np.ones(4), 0.0, 0.0, min_range=0.2, max_range=5.0)
+
+
+# ---- bench calibration (real HC-SR04) ---------------------------------------------------------
+
+def test_temperature_of_speed_inverts_speed_of_sound():
+    for t in (-20.0, 0.0, 14.5, 35.0):
+        assert us.temperature_of_speed(us.speed_of_sound(t)) == pytest.approx(t)
+    with pytest.raises(ValueError, match="positive"):
+        us.temperature_of_speed(0.0)
+
+
+def test_fit_range_recovers_a_line_through_outliers():
+    rng = np.random.default_rng(4)
+    truth = np.sort(rng.uniform(0.02, 4.0, 60))
+    reading = 1.012 * truth + 0.015 + 0.003 * rng.standard_normal(60)
+    bad = rng.choice(np.flatnonzero(truth > 0.5), 8, replace=False)
+    reading[bad] -= rng.uniform(0.05, 0.3, 8)                      # off-axis echoes read short
+    cal = us.fit_range(reading, truth)
+    assert cal.scale == pytest.approx(1.012, abs=0.003) and cal.offset == pytest.approx(0.015, abs=0.003)
+    assert set(np.flatnonzero(cal.outliers)) == set(bad)
+    ols = us.fit_range(reading, truth, loss="linear")
+    assert abs(ols.scale - 1.012) > 3 * abs(cal.scale - 1.012)      # least squares is pulled down
+    np.testing.assert_allclose(cal.correct(1.012 * truth + 0.015), truth, atol=0.005)
+    np.testing.assert_allclose(cal.correct(cal.scale * truth + cal.offset), truth)
+    assert not cal.used[truth < 0.05].any()
+
+
+def test_hcsr04_bench_calibration():
+    from mcsensors import datasets
+
+    b = datasets.load_hcsr04_bench()
+    cal = us.fit_range(b.reading, b.truth)
+    # the off-axis rows near 0.7–1.5 m are the outliers, and nothing else
+    np.testing.assert_allclose(b.truth[cal.outliers], [0.762, 0.9144, 1.2192, 1.524], atol=1e-4)
+    assert cal.scale == pytest.approx(1.0, abs=0.01) and abs(cal.offset) < 0.02
+    assert np.abs(cal.residuals[cal.inliers]).max() < 0.035
+    assert us.blind_zone(b.reading, b.truth) == pytest.approx((0.0508, 0.0576))
+    assert us.temperature_of_speed(b.assumed_speed) == pytest.approx(22.8, abs=0.1)
+    # repeatability (separate set-ups) is worse than the drift of the means over 5 minutes
+    means = [v.mean() for v in b.drift.values()]
+    assert np.std(b.repeatability, ddof=1) > np.ptp(means) > 0
+
+
+def test_range_fit_error_paths():
+    with pytest.raises(ValueError, match="same length"):
+        us.fit_range([1.0, 2.0], [1.0])
+    with pytest.raises(ValueError, match="at least three"):
+        us.fit_range([0.01, 0.02, 1.0], [0.01, 0.02, 1.0])
+    with pytest.raises(ValueError, match="not observable"):
+        us.fit_range([1.0, 1.01, 0.99], [1.0, 1.0, 1.0])
+    with pytest.raises(ValueError, match="unknown loss"):
+        us.fit_range([1, 2, 3], [1, 2, 3], loss="l7")
+    with pytest.raises(ValueError, match="NaN"):
+        us.fit_range([1, np.nan, 3], [1, 2, 3])
+    with pytest.raises(ValueError, match="negative"):
+        us.fit_range([1, 2, 3], [-1, 2, 3])
+    assert us.blind_zone([1.0, 2.0], [1.0, 2.0]) == (0.0, 0.0)
