@@ -58,6 +58,7 @@ from .optimize import levenberg_marquardt
 __all__ = [
     "CameraCalibration",
     "CornerDetections",
+    "DETECT_WIDTH",
     "DIST_NAMES",
     "STD_NAMES",
     "board_points",
@@ -972,12 +973,57 @@ def _read_image(img, name):
     return a
 
 
-def find_corners(image, pattern_size=(9, 6), *, subpix_window=(11, 11)):
+#: Images wider than this (pixels) are searched for the board on a downscaled copy first.
+DETECT_WIDTH = 1000
+
+_SUBPIX_CRITERIA = (3, 30, 1e-3)  # cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 30 iterations, 1e-3 px
+
+
+def _find_board(gray, pattern, subpix_window, detect_width):
+    """``(corners (N, 2) or None, how)``: the board found by the first detector that finds it.
+
+    1. ``findChessboardCorners`` (OpenCV's default flags, adaptive threshold and normalised
+       image, *no* fast check) on a copy downscaled to ``detect_width`` (images wider than it
+       only), the corners refined with ``cornerSubPix`` at full resolution: ``"downscaled"``;
+    2. the same detector at full resolution: ``"full"``;
+    3. ``findChessboardCornersSB`` (sector-based, sub-pixel accurate by itself): ``"sb"``.
+
+    Nothing is rejected early: a board any of these finds is kept.
+    """
+    import cv2
+
+    flags = cv2.CALIB_CB_ADAPTIVE_THRESH | cv2.CALIB_CB_NORMALIZE_IMAGE
+    win = tuple(int(v) for v in subpix_window)
+    h, w = gray.shape
+    if detect_width and w > detect_width:
+        scale = detect_width / w
+        small = cv2.resize(gray, (detect_width, max(1, round(h * scale))), interpolation=cv2.INTER_AREA)
+        ok, c = cv2.findChessboardCorners(small, pattern, flags=flags)
+        if ok:
+            # pixel centres: x_full + 0.5 = (x_small + 0.5) / scale
+            c = ((c.astype(np.float32) + 0.5) / np.float32(scale) - 0.5).astype(np.float32)
+            c = cv2.cornerSubPix(gray, c, win, (-1, -1), _SUBPIX_CRITERIA)
+            return c.reshape(-1, 2).astype(float), "downscaled"
+    ok, c = cv2.findChessboardCorners(gray, pattern, flags=flags)
+    if ok:
+        c = cv2.cornerSubPix(gray, c, win, (-1, -1), _SUBPIX_CRITERIA)
+        return c.reshape(-1, 2).astype(float), "full"
+    ok, c = cv2.findChessboardCornersSB(gray, pattern, flags=cv2.CALIB_CB_NORMALIZE_IMAGE)
+    if ok:
+        return c.reshape(-1, 2).astype(float), "sb"
+    return None, None
+
+
+def find_corners(image, pattern_size=(9, 6), *, subpix_window=(11, 11), detect_width: int | None = DETECT_WIDTH):
     """Inner chessboard corners of one image, sub-pixel refined, ``(N, 2)`` pixels, or ``None``.
 
-    ``cv2.findChessboardCorners`` (adaptive threshold, normalised image, fast
-    check) then ``cv2.cornerSubPix`` with half-window ``subpix_window`` (OpenCV's
-    calibration sample uses ``(11, 11)``; boards imaged small want less).
+    ``cv2.findChessboardCorners`` with OpenCV's default flags (adaptive threshold,
+    normalised image), then ``cv2.cornerSubPix`` with half-window ``subpix_window``
+    (OpenCV's calibration sample uses ``(11, 11)``; boards imaged small want less).
+    Images wider than ``detect_width`` are searched on a downscaled copy and refined at
+    full resolution; if that fails the full image is searched, then
+    ``cv2.findChessboardCornersSB`` is tried, so no board either OpenCV detector finds is
+    lost (``detect_width=None`` searches the full image only).
 
     Examples
     --------
@@ -986,28 +1032,23 @@ def find_corners(image, pattern_size=(9, 6), *, subpix_window=(11, 11)):
     >>> uv.shape
     (54, 2)
     """
-    import cv2
-
-    cols, rows = _pattern(pattern_size)
-    gray = _read_image(image, "image")
-    flags = cv2.CALIB_CB_ADAPTIVE_THRESH | cv2.CALIB_CB_NORMALIZE_IMAGE | cv2.CALIB_CB_FAST_CHECK
-    ok, c = cv2.findChessboardCorners(gray, (cols, rows), flags=flags)
-    if not ok:
-        return None
-    crit = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 30, 1e-3)
-    c = cv2.cornerSubPix(gray, c, tuple(int(v) for v in subpix_window), (-1, -1), crit)
-    return c.reshape(-1, 2).astype(float)
+    pattern = _pattern(pattern_size)
+    return _find_board(_read_image(image, "image"), pattern, subpix_window, detect_width)[0]
 
 
 @dataclass
 class CornerDetections:
-    """Chessboard corners found in a set of images (:func:`detect_corners`)."""
+    """Chessboard corners found in a set of images (:func:`detect_corners`).
+
+    ``how[name]`` says which detector found each board (``"downscaled"``, ``"full"``, ``"sb"``).
+    """
 
     names: list
     image_points: list
     image_size: tuple
     rejected: list
     pattern_size: tuple
+    how: dict = field(default_factory=dict)
 
     @property
     def used(self) -> list:
@@ -1022,8 +1063,49 @@ def _names(images):
     return out
 
 
-def detect_corners(images, pattern_size=(9, 6), *, subpix_window=(11, 11)) -> CornerDetections:
+def _progress(iterable, total, show, desc):
+    import os
+
+    if show is None:
+        show = total >= 10 and not os.environ.get("NBGRADER_EXECUTION")
+    if not show:
+        return iterable
+    from tqdm.auto import tqdm
+
+    return tqdm(iterable, total=total, desc=desc, unit="image")
+
+
+def _map_views(fn, items, workers, progress, desc):
+    """``[fn(x) for x in items]`` in order, on ``workers`` threads (OpenCV releases the GIL)."""
+    import os
+    from concurrent.futures import ThreadPoolExecutor
+
+    n = len(items)
+    if workers is None:
+        workers = min(n, os.cpu_count() or 1)
+    if int(workers) != workers or workers < 1:
+        raise ValueError(f"workers should be a positive integer (or None for one per core), got {workers!r}")
+    if workers == 1 or n == 1:
+        return [fn(x) for x in _progress(items, n, progress, desc)]
+    with ThreadPoolExecutor(max_workers=int(workers)) as pool:
+        return list(_progress(pool.map(fn, items), n, progress, desc))
+
+
+def detect_corners(images, pattern_size=(9, 6), *, subpix_window=(11, 11), detect_width: int | None = DETECT_WIDTH,
+                   workers: int | None = 1, progress: bool | None = None) -> CornerDetections:
     """Run :func:`find_corners` on every image; images without a board are reported, not fatal.
+
+    Parameters
+    ----------
+    images : sequence of paths or arrays
+    pattern_size, subpix_window, detect_width
+        As in :func:`find_corners`.
+    workers : int or None
+        Threads that read and search the views in parallel (``None``: one per core). The
+        default is one: OpenCV already uses the cores inside each search, and on the shared
+        two-core machine of ``benchmarks/bench_camera.py`` threads made it slower.
+    progress : bool, optional
+        Show a progress bar (default: for ten images or more, not under nbgrader).
 
     Raises
     ------
@@ -1036,35 +1118,43 @@ def detect_corners(images, pattern_size=(9, 6), *, subpix_window=(11, 11)) -> Co
         raise ValueError("no images given")
     pattern = _pattern(pattern_size)
     names = _names(images)
-    found, rejected, sizes = [], [], {}
-    grays = []
-    for img, name in zip(images, names):
+
+    def one(item):
+        img, name = item
         g = _read_image(img, name)
-        grays.append(g)
-        sizes.setdefault((g.shape[1], g.shape[0]), []).append(name)
+        uv, how = _find_board(g, pattern, subpix_window, detect_width)
+        return (g.shape[1], g.shape[0]), uv, how
+
+    results = _map_views(one, list(zip(images, names)), workers, progress, "chessboards")
+    sizes: dict = {}
+    for (size, _uv, _how), name in zip(results, names):
+        sizes.setdefault(size, []).append(name)
     if len(sizes) > 1:
         desc = "; ".join(f"{w}x{h}: {', '.join(ns[:3])}{' …' if len(ns) > 3 else ''}"
                          for (w, h), ns in sizes.items())
         raise ValueError(f"the images have different sizes ({desc}); calibrate one camera at one resolution")
-    for g, name in zip(grays, names):
-        uv = find_corners(g, pattern, subpix_window=subpix_window)
+    found, rejected, how = [], [], {}
+    for (_size, uv, h), name in zip(results, names):
         if uv is None:
             rejected.append(name)
         else:
             found.append(uv)
+            how[name] = h
     if not found:
         hint = ""
         cols, rows = pattern
+        grays = [_read_image(img, name) for img, name in zip(images[:3], names[:3])]
         for alt, why in (((cols - 1, rows - 1), "pattern_size counts inner corners, not squares"),
                          ((cols + 1, rows + 1), "pattern_size counts inner corners (one fewer than squares)")):
-            if min(alt) >= 2 and any(find_corners(g, alt) is not None for g in grays[:3]):
+            if min(alt) >= 2 and any(_find_board(g, alt, subpix_window, detect_width)[0] is not None
+                                     for g in grays):
                 hint = f" {why}: pattern_size={alt} finds the board."
                 break
         raise ValueError(f"no chessboard with pattern_size={pattern} (inner corners: columns, rows) was found "
                          f"in any of the {len(names)} images.{hint}")
     (size,) = sizes
     return CornerDetections(names=names, image_points=found, image_size=size, rejected=rejected,
-                            pattern_size=pattern)
+                            pattern_size=pattern, how=how)
 
 
 def calibrate_opencv(object_points, image_points, image_size, *, n_dist: int = 5,
@@ -1105,7 +1195,8 @@ def calibrate_opencv(object_points, image_points, image_size, *, n_dist: int = 5
 
 def calibrate_chessboard(images, pattern_size=(9, 6), square_size: float = 0.025, *,
                          method: str = "opencv", n_dist: int = 5, fix_aspect_ratio: bool = False,
-                         subpix_window=(11, 11)) -> CameraCalibration:
+                         subpix_window=(11, 11), detect_width: int | None = DETECT_WIDTH,
+                         workers: int | None = 1, progress: bool | None = None) -> CameraCalibration:
     """Calibrate a camera from chessboard images: detect corners, then calibrate.
 
     Parameters
@@ -1123,6 +1214,9 @@ def calibrate_chessboard(images, pattern_size=(9, 6), square_size: float = 0.025
         As in :func:`zhang`.
     subpix_window : (int, int)
         Half-size of the ``cornerSubPix`` search window (pixels).
+    detect_width, workers, progress
+        As in :func:`detect_corners`: HD views are searched downscaled and refined at full
+        resolution, several at once, with a progress bar over many images.
 
     Returns
     -------
@@ -1146,7 +1240,8 @@ def calibrate_chessboard(images, pattern_size=(9, 6), square_size: float = 0.025
     """
     if method not in ("opencv", "zhang"):
         raise ValueError(f"method should be 'opencv' or 'zhang', got {method!r}")
-    det = detect_corners(images, pattern_size, subpix_window=subpix_window)
+    det = detect_corners(images, pattern_size, subpix_window=subpix_window, detect_width=detect_width,
+                         workers=workers, progress=progress)
     if len(det.image_points) < 3:
         raise ValueError(
             f"the board was found in only {len(det.image_points)} image(s) ({', '.join(det.used)}); "
@@ -1160,3 +1255,278 @@ def calibrate_chessboard(images, pattern_size=(9, 6), square_size: float = 0.025
               fix_aspect_ratio=fix_aspect_ratio, names=det.used)
     cal.rejected = list(det.rejected)
     return cal
+
+
+# ---- synthetic views of planar targets ----------------------------------------------------------
+
+def chessboard_texture(pattern_size=(9, 6), px_per_square: int = 60, margin_squares: float = 1.0):
+    """A chessboard image of ``pattern_size`` inner corners and where its first inner corner is.
+
+    Returns
+    -------
+    texture : ndarray, uint8, shape (H, W)
+        Black and white squares on a white margin of ``margin_squares`` squares.
+    origin_px : (float, float)
+        Texture pixel (x, y) of the first inner corner, the origin of :func:`board_points`.
+
+    Examples
+    --------
+    >>> tex, origin = chessboard_texture((3, 2), px_per_square=10, margin_squares=1)
+    >>> tex.shape, origin
+    ((50, 60), (19.5, 19.5))
+    """
+    cols, rows = _pattern(pattern_size)
+    if int(px_per_square) != px_per_square or px_per_square < 4:
+        raise ValueError(f"px_per_square should be an integer of at least 4, got {px_per_square!r}")
+    s = int(px_per_square)
+    m = int(round(margin_squares * s))
+    sq = (np.indices((rows + 1, cols + 1)).sum(axis=0) % 2).astype(np.uint8)   # 0 black first
+    board = np.kron(sq, np.ones((s, s), np.uint8)) * 255
+    tex = np.full((board.shape[0] + 2 * m, board.shape[1] + 2 * m), 255, np.uint8)
+    tex[m:m + board.shape[0], m:m + board.shape[1]] = board
+    # inner corner (0, 0) lies between texture pixels m + s - 1 and m + s (pixel centres at integers)
+    return tex, (m + s - 0.5, m + s - 0.5)
+
+
+def render_planar_target(texture, texel_size: float, origin_px, K, R, T, image_size, *, dist=None,
+                         rng: np.random.Generator | None = None, blur_sigma: float = 0.0, noise_std: float = 0.0,
+                         light_gradient: float = 0.0, vignetting: float = 0.0, background: float = 110.0,
+                         supersample: int = 2) -> np.ndarray:
+    """Render a photograph-like grey view of a planar target (a chessboard, a ChArUco board) with known pose.
+
+    The target lies in its plane ``Z = 0``; texture pixel ``(x, y)`` is the board point
+    ``((x − origin_px[0]) · texel_size, (y − origin_px[1]) · texel_size, 0)`` (m). The camera
+    ``K``, pose ``R``, ``T`` (board into camera frame, as :func:`project`) and distortion ``dist``
+    map it to pixels exactly as :func:`project` maps points, so corners of the render lie where
+    :func:`project` puts them. Then, like a photograph: anti-aliasing (``supersample``), uneven
+    light (a linear gradient of relative size ``light_gradient`` in a random direction and
+    ``vignetting`` towards the corners), a textured background, Gaussian blur of
+    ``blur_sigma`` pixels and Gaussian noise of ``noise_std`` grey levels.
+
+    Parameters
+    ----------
+    texture : ndarray, uint8, (H, W)
+    texel_size : float
+        Side of one texture pixel on the board (m).
+    origin_px : (float, float)
+        Texture coordinates of the board frame's origin.
+    K, R, T, dist
+        Intrinsics, pose (rotation matrix or vector; translation in m), distortion ``[k1 k2 p1 p2 k3]``.
+    image_size : (width, height)
+    rng : numpy.random.Generator
+        Required when any of noise, gradient or background texture is random (always, in practice).
+
+    Returns
+    -------
+    ndarray, uint8, shape (height, width)
+
+    Examples
+    --------
+    >>> tex, o = chessboard_texture((9, 6), 20)
+    >>> K = intrinsic_matrix(alpha_x=500.0, alpha_y=500.0, u_0=320.0, v_0=240.0)
+    >>> img = render_planar_target(tex, 0.025 / 20, o, K, [0.1, -0.2, 0.0], [-0.1, -0.06, 0.5], (640, 480),
+    ...                            rng=np.random.default_rng(0), noise_std=2.0)
+    >>> uv = find_corners(img, (9, 6))
+    >>> bool(np.abs(uv - project(board_points((9, 6)), K, [0.1, -0.2, 0.0], [-0.1, -0.06, 0.5])).max() < 0.3)
+    True
+    """
+    import cv2
+
+    tex = np.asarray(texture)
+    if tex.ndim != 2 or tex.dtype != np.uint8:
+        raise ValueError(f"texture should be a grey uint8 image (H, W), got {tex.dtype} {tex.shape}")
+    if not texel_size > 0:
+        raise ValueError(f"texel_size should be positive (m per texture pixel), got {texel_size}")
+    if rng is None:
+        raise ValueError("pass rng=np.random.default_rng(seed): the render's light and noise are random")
+    if int(supersample) != supersample or supersample < 1:
+        raise ValueError(f"supersample should be a positive integer, got {supersample!r}")
+    w, h = _image_size(image_size)
+    Km = _matrix_K(K)
+    Rm = rotation_matrix(R)
+    t = np.asarray(T, float).reshape(3)
+    ox, oy = (float(v) for v in origin_px)
+    A = np.array([[texel_size, 0, -ox * texel_size], [0, texel_size, -oy * texel_size], [0, 0, 1.0]])
+    Hb = np.column_stack([Rm[:, 0], Rm[:, 1], t])           # board (X, Y, 1) -> camera, up to depth
+    ss = int(supersample)
+    S = np.array([[ss, 0, (ss - 1) / 2], [0, ss, (ss - 1) / 2], [0, 0, 1.0]])  # pixel -> supersampled pixel
+    W, H = w * ss, h * ss
+    if dist is None or not np.any(_dist(dist)):
+        Hfull = S @ Km @ Hb @ A                              # texture -> supersampled image
+        img = cv2.warpPerspective(tex.astype(np.float32), Hfull, (W, H), flags=cv2.INTER_LINEAR,
+                                  borderMode=cv2.BORDER_CONSTANT, borderValue=-1.0)
+    else:
+        # every output pixel: undistort to normalised coordinates, then into the texture
+        # pixel -> texture is smooth: compute it at the centres of step × step blocks, then
+        # cv2.resize (bilinear, exactly aligned with those centres) fills in every pixel
+        step = 4
+        Hc, Wc = -(-H // step), -(-W // step)
+        gy, gx = (np.mgrid[0:Hc, 0:Wc].astype(np.float64) + 0.5) * step - 0.5
+        pix = np.stack([(gx - (ss - 1) / 2) / ss, (gy - (ss - 1) / 2) / ss], axis=-1).reshape(-1, 1, 2)
+        crit = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 30, 1e-9)
+        xn = cv2.undistortPoints(pix, Km, _dist(dist), None, None, None, crit).reshape(-1, 2).astype(float)
+        G = np.linalg.inv(Hb @ A)                            # normalised camera coords -> texture
+        q = np.c_[xn, np.ones(len(xn))] @ G.T
+        mx = cv2.resize((q[:, 0] / q[:, 2]).reshape(Hc, Wc).astype(np.float32), (Wc * step, Hc * step),
+                        interpolation=cv2.INTER_LINEAR)[:H, :W]
+        my = cv2.resize((q[:, 1] / q[:, 2]).reshape(Hc, Wc).astype(np.float32), (Wc * step, Hc * step),
+                        interpolation=cv2.INTER_LINEAR)[:H, :W]
+        img = cv2.remap(tex.astype(np.float32), mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT,
+                        borderValue=-1.0)
+    inside = img >= 0
+    # a textured background: smooth blotches around `background`
+    coarse = rng.normal(0.0, 25.0, (max(2, H // 80), max(2, W // 80))).astype(np.float32)
+    bg = background + cv2.resize(coarse, (W, H), interpolation=cv2.INTER_CUBIC)
+    img = np.where(inside, img, bg)
+    if ss > 1:
+        img = cv2.resize(img, (w, h), interpolation=cv2.INTER_AREA)
+    yy, xx = np.mgrid[0:h, 0:w].astype(np.float32)
+    light = np.ones((h, w), np.float32)
+    if light_gradient:
+        a = rng.uniform(0, 2 * np.pi)
+        light += light_gradient * (((xx - w / 2) * np.cos(a) + (yy - h / 2) * np.sin(a)) / max(w, h))
+    if vignetting:
+        light -= vignetting * (((xx - w / 2) / (w / 2)) ** 2 + ((yy - h / 2) / (h / 2)) ** 2) / 2
+    img = img * np.clip(light, 0.05, None)
+    if blur_sigma > 0:
+        img = cv2.GaussianBlur(img, (0, 0), blur_sigma)
+    if noise_std > 0:
+        img = img + rng.normal(0.0, noise_std, img.shape).astype(np.float32)
+    return np.clip(np.round(img), 0, 255).astype(np.uint8)
+
+
+__all__ += ["chessboard_texture", "render_planar_target"]
+
+
+# ---- ChArUco boards -------------------------------------------------------------------------------
+
+def charuco_board(squares=(7, 5), square_size: float = 0.04, marker_size: float = 0.03,
+                  dictionary: str = "DICT_5X5_100"):
+    """A ChArUco board (``cv2.aruco.CharucoBoard``): a chessboard with an ArUco marker in every white square.
+
+    Each inner corner has an id, so a corner is known even when much of the board is hidden
+    or outside the image: partial views still calibrate, which is why most calibration rigs
+    use them. ``squares = (columns, rows)`` of squares (inner corners ``(columns − 1) ×
+    (rows − 1)``), sizes in metres, ``dictionary`` a ``cv2.aruco`` predefined dictionary name.
+
+    Examples
+    --------
+    >>> b = charuco_board((7, 5), 0.04, 0.03)
+    >>> b.getChessboardCorners().shape, b.getChessboardSize()
+    ((24, 3), (7, 5))
+    """
+    import cv2
+
+    cols, rows = _pattern(squares)
+    if not (square_size > 0 and 0 < marker_size < square_size):
+        raise ValueError(f"need 0 < marker_size < square_size (m), got marker {marker_size}, square {square_size}")
+    d = getattr(cv2.aruco, dictionary, None)
+    if not isinstance(d, int) or not dictionary.startswith("DICT_"):
+        raise ValueError(f"unknown ArUco dictionary {dictionary!r}; e.g. 'DICT_4X4_50', 'DICT_5X5_100', 'DICT_6X6_250'")
+    board = cv2.aruco.CharucoBoard((cols, rows), float(square_size), float(marker_size),
+                                   cv2.aruco.getPredefinedDictionary(d))
+    if len(board.getIds()) > len(board.getDictionary().bytesList):
+        raise ValueError(f"{dictionary} has fewer markers than the board needs ({len(board.getIds())})")
+    return board
+
+
+def charuco_texture(board, px_per_square: int = 60, margin_px: int = 30):
+    """The board as an image, and the texture pixel of its frame's origin (the outer corner of square (0, 0)).
+
+    Returns ``(texture, origin_px)`` for :func:`render_planar_target` (texel size
+    ``board.getSquareLength() / px_per_square``).
+    """
+    cols, rows = board.getChessboardSize()
+    s, m = int(px_per_square), int(margin_px)
+    img = board.generateImage((cols * s + 2 * m, rows * s + 2 * m), marginSize=m)
+    return img, (m - 0.5, m - 0.5)
+
+
+@dataclass
+class CharucoDetection:
+    """ChArUco corners of one view: ``ids`` (N,), pixels ``corners`` (N, 2), board points ``object_points`` (N, 3)."""
+
+    ids: np.ndarray
+    corners: np.ndarray
+    object_points: np.ndarray
+    n_markers: int
+
+
+def detect_charuco(image, board, *, min_corners: int = 6) -> CharucoDetection | None:
+    """Find the ChArUco corners visible in one view (``cv2.aruco.CharucoDetector.detectBoard``).
+
+    Works with part of the board hidden or outside the image: only the corners next to
+    found markers are returned, each with its id and board position. ``None`` when fewer
+    than ``min_corners`` are found or they lie on one line (useless for calibration).
+
+    Examples
+    --------
+    >>> board = charuco_board()
+    >>> tex, o = charuco_texture(board, 40)
+    >>> K = intrinsic_matrix(alpha_x=600.0, alpha_y=600.0, u_0=320.0, v_0=240.0)
+    >>> img = render_planar_target(tex, 0.04 / 40, o, K, [0.2, 0.1, 0.0], [-0.14, -0.1, 0.6], (640, 480),
+    ...                            rng=np.random.default_rng(1), noise_std=2.0)
+    >>> img[:, :300] = 128                                      # hide the left part of the board
+    >>> det = detect_charuco(img, board)
+    >>> 6 <= len(det.ids) < 24, bool(np.abs(det.corners - project(det.object_points, K, [0.2, 0.1, 0],
+    ...                                                          [-0.14, -0.1, 0.6])).max() < 0.5)
+    (True, True)
+    """
+    import cv2
+
+    gray = _read_image(image, "image")
+    det = cv2.aruco.CharucoDetector(board)
+    corners, ids, _mc, mids = det.detectBoard(gray)
+    if ids is None or len(ids) < max(4, int(min_corners)):
+        return None
+    ids = np.asarray(ids).ravel().astype(int)
+    if board.checkCharucoCornersCollinear(ids.reshape(-1, 1)):
+        return None
+    obj = np.asarray(board.getChessboardCorners(), float)[ids]
+    return CharucoDetection(ids=ids, corners=np.asarray(corners, float).reshape(-1, 2), object_points=obj,
+                            n_markers=0 if mids is None else len(mids))
+
+
+def calibrate_charuco(images, board, *, min_corners: int = 6, n_dist: int = 5, fix_aspect_ratio: bool = False,
+                      workers: int | None = 1, progress: bool | None = None) -> CameraCalibration:
+    """Calibrate a camera from ChArUco views (partial views welcome): detect, then ``calibrateCameraExtended``.
+
+    Views with fewer than ``min_corners`` corners (or collinear ones) are listed in
+    ``.rejected``; ``.object_points[k]`` holds the board points of the corners seen in view ``k``.
+
+    Raises
+    ------
+    ValueError
+        Fewer than 3 usable views, or images of different sizes.
+    """
+    images = list(images) if not isinstance(images, (str, Path)) else [images]
+    if not images:
+        raise ValueError("no images given")
+    names = _names(images)
+
+    def one(item):
+        img, name = item
+        g = _read_image(img, name)
+        return (g.shape[1], g.shape[0]), detect_charuco(g, board, min_corners=min_corners)
+
+    results = _map_views(one, list(zip(images, names)), workers, progress, "ChArUco boards")
+    sizes = {size for size, _ in results}
+    if len(sizes) > 1:
+        raise ValueError(f"the images have different sizes {sorted(sizes)}; calibrate one camera at one resolution")
+    used = [(n, d) for n, (_s, d) in zip(names, results) if d is not None]
+    rejected = [n for n, (_s, d) in zip(names, results) if d is None]
+    if len(used) < 3:
+        raise ValueError(f"ChArUco corners (at least {min_corners}, not on one line) were found in only {len(used)} "
+                         f"view(s); calibration needs at least 3. Check the board's squares, dictionary and "
+                         f"legacy pattern (boards printed before OpenCV 4.6 with an even number of rows need "
+                         f"board.setLegacyPattern(True))")
+    if rejected:
+        warnings.warn(f"too few ChArUco corners in: {', '.join(rejected)} (these views are left out)", stacklevel=2)
+    (size,) = sizes
+    cal = calibrate_opencv([d.object_points for _, d in used], [d.corners for _, d in used], size,
+                           n_dist=n_dist, fix_aspect_ratio=fix_aspect_ratio, names=[n for n, _ in used])
+    cal.rejected = rejected
+    return cal
+
+
+__all__ += ["charuco_board", "charuco_texture", "CharucoDetection", "detect_charuco", "calibrate_charuco"]

@@ -457,3 +457,168 @@ def test_nearly_fronto_parallel_real_views_warned_off():
         warnings.simplefilter("error")
         with pytest.raises(ValueError, match="do not constrain|not positive definite"):
             camera.zhang(obj, img, (640, 480))
+
+
+# ---- HD chessboards: downscaled detection, fallbacks, renders -------------------------------------
+
+HD_K = np.array([[1400.0, 0, 965.0], [0, 1400.0, 538.0], [0, 0, 1]])
+
+
+def _hd_view(rng, R, T, pattern=(9, 6), square=0.04, **kw):
+    tex, origin = camera.chessboard_texture(pattern, px_per_square=60)
+    opts = dict(blur_sigma=1.0, noise_std=4.0, light_gradient=0.4, vignetting=0.3)
+    opts.update(kw)
+    return camera.render_planar_target(tex, square / 60, origin, HD_K, R, T, (1920, 1080), rng=rng,
+                                       supersample=1, **opts)
+
+
+def test_hd_board_found_downscaled_and_refined_at_full_resolution():
+    rng = np.random.default_rng(5)
+    R, T = camera.rotation_matrix([0.4, -0.3, 0.1]), np.array([-0.15, -0.1, 0.9])
+    img = _hd_view(rng, R, T)
+    uv, how = camera._find_board(img, (9, 6), (11, 11), camera.DETECT_WIDTH)
+    assert how == "downscaled"
+    truth = camera.project(camera.board_points((9, 6), 0.04), HD_K, R, T)
+    err = np.abs(uv - truth).max()
+    assert err < 0.25                                        # full-resolution accuracy
+    # the detection on the downscaled copy alone, scaled up, is much worse
+    import cv2
+    small = cv2.resize(img, (960, 540), interpolation=cv2.INTER_AREA)
+    ok, c = cv2.findChessboardCorners(small, (9, 6), flags=cv2.CALIB_CB_ADAPTIVE_THRESH | cv2.CALIB_CB_NORMALIZE_IMAGE)
+    assert ok and np.abs((c.reshape(-1, 2) + 0.5) * 2 - 0.5 - truth).max() > err
+    # and the same corners as the full-resolution pipeline
+    full, how_full = camera._find_board(img, (9, 6), (11, 11), None)
+    assert how_full == "full" and np.abs(full - uv).max() < 0.05
+
+
+def _same_board(uv, truth):
+    """Largest corner error, either corner order (OpenCV may start from the opposite corner)."""
+    return min(np.abs(uv - truth).max(), np.abs(uv[::-1] - truth).max())
+
+
+def test_board_missed_downscaled_is_searched_at_full_resolution(monkeypatch):
+    import cv2
+
+    rng = np.random.default_rng(6)
+    R, T = camera.rotation_matrix([0.2, 0.1, 0.0]), np.array([-0.15, -0.1, 1.2])
+    img = _hd_view(rng, R, T)
+    real_find = cv2.findChessboardCorners
+    calls = []
+
+    def misses_small_copies(image, *a, **k):          # as a board too small at half resolution
+        calls.append(image.shape)
+        return (False, None) if image.shape[1] < 1920 else real_find(image, *a, **k)
+
+    monkeypatch.setattr(cv2, "findChessboardCorners", misses_small_copies)
+    uv, how = camera._find_board(img, (9, 6), (11, 11), camera.DETECT_WIDTH)
+    assert how == "full"
+    assert calls[0][1] == camera.DETECT_WIDTH and calls[-1] == (1080, 1920)
+    assert _same_board(uv, camera.project(camera.board_points((9, 6), 0.04), HD_K, R, T)) < 0.3
+
+
+def test_findChessboardCornersSB_is_the_last_fallback(monkeypatch):
+    import cv2
+
+    rng = np.random.default_rng(7)
+    R, T = camera.rotation_matrix([0.3, 0.2, 0.0]), np.array([-0.15, -0.1, 1.0])
+    img = _hd_view(rng, R, T)
+    monkeypatch.setattr(cv2, "findChessboardCorners", lambda *a, **k: (False, None))
+    uv, how = camera._find_board(img, (9, 6), (11, 11), camera.DETECT_WIDTH)
+    assert how == "sb"
+    assert _same_board(uv, camera.project(camera.board_points((9, 6), 0.04), HD_K, R, T)) < 0.3
+    det = camera.detect_corners([img, np.full_like(img, 128)], (9, 6), progress=True)
+    assert det.how == {"image 0": "sb"} and det.rejected == ["image 1"]
+
+
+def test_parallel_detection_keeps_the_order_and_checks_workers(real):
+    data, _ = real
+    one = camera.detect_corners(data.paths, data.pattern_size, workers=1)
+    two = camera.detect_corners(data.paths, data.pattern_size, workers=2, progress=True)
+    assert one.used == two.used
+    for a, b in zip(one.image_points, two.image_points):
+        np.testing.assert_array_equal(a, b)
+    with pytest.raises(ValueError, match="workers"):
+        camera.detect_corners(data.paths[:2], data.pattern_size, workers=0)
+
+
+def test_render_with_distortion_puts_corners_where_project_does():
+    rng = np.random.default_rng(8)
+    K = np.array([[520.0, 0, 318.0], [0, 515.0, 243.0], [0, 0, 1]])
+    dist = np.array([-0.25, 0.08, 0.001, -0.0005, 0.0])
+    tex, origin = camera.chessboard_texture((9, 6), 40)
+    R, T = camera.rotation_matrix([0.3, -0.25, 0.05]), np.array([-0.1, -0.06, 0.45])
+    img = camera.render_planar_target(tex, 0.025 / 40, origin, K, R, T, (640, 480), dist=dist, rng=rng,
+                                      noise_std=2.0, blur_sigma=0.6)
+    uv = camera.find_corners(img, (9, 6), subpix_window=(5, 5))
+    truth = camera.project(camera.board_points((9, 6), 0.025), K, R, T, dist)
+    assert np.abs(uv - truth).max() < 0.3
+    assert np.abs(uv - camera.project(camera.board_points((9, 6), 0.025), K, R, T)).max() > 1   # distortion shows
+    with pytest.raises(ValueError, match="rng"):
+        camera.render_planar_target(tex, 0.001, origin, K, R, T, (640, 480))
+    with pytest.raises(ValueError, match="uint8"):
+        camera.render_planar_target(tex.astype(float), 0.001, origin, K, R, T, (640, 480), rng=rng)
+
+
+# ---- ChArUco ------------------------------------------------------------------------------------
+
+def _charuco_views(n, rng, K, dist, board, occlude=True):
+    tex, origin = camera.charuco_texture(board, 50)
+    texel = board.getSquareLength() / 50
+    cols, rows = board.getChessboardSize()
+    centre = np.array([cols / 2, rows / 2, 0.0]) * board.getSquareLength()
+    views, poses = [], []
+    for k in range(n):
+        R = camera.rotation_matrix([rng.uniform(-0.6, 0.6), rng.uniform(-0.6, 0.6), rng.uniform(-0.3, 0.3)])
+        z = rng.uniform(0.45, 0.7)
+        T = z * np.linalg.solve(K, [rng.uniform(250, 390), rng.uniform(190, 290), 1.0]) - R @ centre
+        img = camera.render_planar_target(tex, texel, origin, K, R, T, (640, 480), dist=dist, rng=rng,
+                                          noise_std=2.0, blur_sigma=0.6, light_gradient=0.3)
+        if occlude:   # a hand, a clamp, the image edge: hide 40 % of the board, left or right
+            u = camera.project(board.getChessboardCorners(), K, R, T)[:, 0]
+            a, b = u.min(), u.max()
+            x0, x1 = (a - 30, a + 0.4 * (b - a)) if k % 2 else (b - 0.4 * (b - a), b + 30)
+            img[:, max(0, int(x0)):max(0, int(x1))] = rng.uniform(40, 200)
+        views.append(img)
+        poses.append((R, T))
+    return views, poses
+
+
+def test_charuco_detection_with_occlusion_gives_true_corners():
+    rng = np.random.default_rng(11)
+    K = np.array([[600.0, 0, 322.0], [0, 600.0, 236.0], [0, 0, 1]])
+    board = camera.charuco_board((7, 5), 0.04, 0.03)
+    views, poses = _charuco_views(4, rng, K, None, board)
+    for img, (R, T) in zip(views, poses):
+        det = camera.detect_charuco(img, board)
+        assert det is not None and 6 <= len(det.ids) < 24          # partial, and still enough
+        np.testing.assert_allclose(det.object_points, board.getChessboardCorners()[det.ids])
+        assert np.abs(det.corners - camera.project(det.object_points, K, R, T)).max() < 0.5
+    assert camera.detect_charuco(np.full((480, 640), 128, np.uint8), board) is None
+
+
+def test_charuco_calibration_recovers_known_intrinsics():
+    rng = np.random.default_rng(12)
+    K = np.array([[610.0, 0, 322.0], [0, 605.0, 236.0], [0, 0, 1]])
+    dist = np.array([-0.2, 0.05, 0.0, 0.0, 0.0])
+    board = camera.charuco_board((7, 5), 0.04, 0.03)
+    views, _ = _charuco_views(12, rng, K, dist, board)
+    views.append(np.full((480, 640), 90, np.uint8))                  # no board: rejected, not fatal
+    with pytest.warns(UserWarning, match="image 12"):
+        cal = camera.calibrate_charuco(views, board, n_dist=2)
+    assert cal.rejected == ["image 12"] and len(cal.used) == 12
+    assert len({len(o) for o in cal.object_points}) > 1             # views saw different corners
+    np.testing.assert_allclose([cal.fx, cal.fy, cal.cx, cal.cy], [610, 605, 322, 236], atol=4.0)
+    assert cal.dist[0] == pytest.approx(-0.2, abs=0.03)
+    assert cal.rms < 0.5
+
+
+def test_charuco_error_paths():
+    with pytest.raises(ValueError, match="marker_size"):
+        camera.charuco_board((7, 5), 0.04, 0.05)
+    with pytest.raises(ValueError, match="dictionary"):
+        camera.charuco_board((7, 5), 0.04, 0.03, dictionary="DICT_9X9_1")
+    board = camera.charuco_board()
+    with pytest.raises(ValueError, match="only 0 view"):
+        camera.calibrate_charuco([np.full((480, 640), 128, np.uint8)] * 3, board)
+    with pytest.raises(ValueError, match="no images"):
+        camera.calibrate_charuco([], board)
