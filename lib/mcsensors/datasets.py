@@ -597,8 +597,10 @@ class ArdupilotLog:
     offsets and soft-iron matrix); ``baro``: :class:`BaroRecording`; ``gps``: the ``GPS``
     columns (``Lat``/``Lng`` deg, ``Alt`` m, ``Spd`` m/s, ``NSats``, ``Status``, ``t`` s);
     ``params``: all parameters; ``t_rest``: a window (s) in which the vehicle rests;
-    ``t_takeoff``: when the throttle first exceeds 20 %; ``dataflash``: everything the log
-    holds (:class:`mcsensors.mavlink.DataflashLog`).
+    ``t_armed``: when the motors start (``CTUN.ThrOut`` above zero); ``t_takeoff``: when the
+    barometer first reads 1 m above its level at rest; ``t_touchdown``: the first reading of
+    more than 3 g after take-off (the landing, a hard one in this log); ``dataflash``:
+    everything the log holds (:class:`mcsensors.mavlink.DataflashLog`).
     """
 
     imu: tuple
@@ -607,7 +609,9 @@ class ArdupilotLog:
     gps: dict
     params: dict
     t_rest: tuple
+    t_armed: float
     t_takeoff: float
+    t_touchdown: float
     version: str
     dataflash: object
     source: Path
@@ -636,7 +640,8 @@ def load_ardupilot_pixhawk_dataflash() -> ArdupilotLog:
     ``log171.bin`` of dronekit-la-testdata (CC BY-SA 3.0), read with pymavlink
     (:func:`mcsensors.mavlink.read_dataflash`; the first call takes about 3 s, later calls reuse
     it). Board time 11.5–254 s: at rest on the ground (``t_rest``, 30–70 s) while IMU3 warms,
-    then armed and flown from about 75 s. Each IMU at 50 Hz; IMU 25.6 → 30.4 °C, IMU2
+    armed at 74.7 s, airborne from 85 s, a hard touch-down at 239 s (readings above 3 g for
+    about 2 s), then on the ground. Each IMU at 50 Hz; IMU 25.6 → 30.4 °C, IMU2
     27.6 → 32.3 °C, IMU3 25.6 → 41.8 °C. See ``data/imu/ardupilot_pixhawk_dataflash/SOURCE.md``.
 
     Examples
@@ -644,8 +649,8 @@ def load_ardupilot_pixhawk_dataflash() -> ArdupilotLog:
     >>> log = load_ardupilot_pixhawk_dataflash()
     >>> len(log.imu), log.imu[2].acc.shape, log.version
     (3, (11916, 3), 'APM:Copter V3.3-dev (ae3192b8)')
-    >>> round(float(log.imu[2].temp_c[-1]), 1), round(log.t_takeoff, 1), log.mag[0].unit
-    (41.8, 74.7, 'mGa')
+    >>> round(float(log.imu[2].temp_c[-1]), 1), round(log.t_armed, 1), round(log.t_takeoff, 1), log.mag[0].unit
+    (41.8, 74.7, 85.0, 'mGa')
     """
     folder = path("imu", "ardupilot_pixhawk_dataflash")
     df = _read_dataflash_cached(folder / "log171.bin")
@@ -663,12 +668,21 @@ def load_ardupilot_pixhawk_dataflash() -> ArdupilotLog:
     b = df["BARO"]
     baro = BaroRecording(t=b["t"].copy(), alt=b["Alt"].copy(), pressure=b["Press"].copy(), temp_c=b["Temp"].copy())
     ctun = df["CTUN"]
-    up = np.flatnonzero(ctun["ThrOut"] > 0.2)
+    t_rest = (30.0, 70.0)
+
+    def first(t, mask):
+        i = np.flatnonzero(mask)
+        return float(t[i[0]]) if len(i) else float("nan")
+
+    t_armed = first(ctun["t"], ctun["ThrOut"] > 0)
+    level = baro.alt[(baro.t > t_rest[0]) & (baro.t < t_rest[1])].mean()
+    t_takeoff = first(baro.t, (baro.t > t_armed) & (baro.alt > level + 1.0))
+    a0 = imus[0]
+    t_touchdown = first(a0.t, (a0.t > t_takeoff) & (np.linalg.norm(a0.acc, axis=1) > 3 * 9.80665))
     version = next((s for s in df.text if s.startswith(("APM:", "ArduCopter", "ArduPlane", "ArduRover"))), "")
     return ArdupilotLog(imu=tuple(imus), mag=tuple(mags), baro=baro, gps=_copy_arrays(df["GPS"]),
-                        params=dict(df.params), t_rest=(30.0, 70.0),
-                        t_takeoff=float(ctun["t"][up[0]]) if len(up) else float("nan"),
-                        version=version, dataflash=df, source=folder)
+                        params=dict(df.params), t_rest=t_rest, t_armed=t_armed, t_takeoff=t_takeoff,
+                        t_touchdown=t_touchdown, version=version, dataflash=df, source=folder)
 
 
 __all__ += ["BaroRecording", "ArdupilotLog", "load_ardupilot_pixhawk_dataflash"]

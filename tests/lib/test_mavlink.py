@@ -81,7 +81,9 @@ def test_loader_gives_the_course_arrays():
         assert np.linalg.norm(im.acc[rest], axis=1).std() < 0.06             # still
         assert np.abs(im.gyro[rest]).mean() < 0.01                           # rad/s, not deg/s
     assert log.imu[2].temp_c[0] < 26 and log.imu[2].temp_c[-1] > 41         # IMU3 warms
-    assert t1 < log.t_takeoff < 80
+    assert t1 < log.t_armed < log.t_takeoff < 90 < log.t_touchdown < log.imu[0].t[-1]
+    flying = (log.imu[0].t > log.t_takeoff + 5) & (log.imu[0].t < log.t_touchdown - 5)
+    assert 0.5 < log.imu[0].acc[flying, 2].std() < 2                        # vibration, not the crash
     assert all(m.unit == "mGa" and m.mag.shape[1] == 3 for m in log.mag)
     assert 400 < np.linalg.norm(log.mag[0].mag, axis=1).mean() < 700       # milligauss
     log.imu[0].acc[:] = 0                                                   # a copy: the cache is safe
