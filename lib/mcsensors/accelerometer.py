@@ -570,7 +570,19 @@ def to_ardupilot(cal: TriaxialCalibration, instance: int = 0) -> dict:
 
 
 def from_ardupilot(params: dict, instance: int = 0, target_norm: float = G) -> TriaxialCalibration:
-    """Inverse of :func:`to_ardupilot`."""
+    """The lecture's ``K_a``, ``b'_a`` from ArduPilot's ``INS_ACC*OFFS`` / ``INS_ACC*SCAL`` (inverse of :func:`to_ardupilot`).
+
+    ``b'_a = −OFFS``, ``K_a = diag(SCAL)``, ``T_a = I``. ArduPilot (3.3 on) applies them in the
+    sensor frame and only then rotates by ``AHRS_ORIENTATION``: undo that rotation before
+    inverting logged body-frame readings.
+
+    Examples
+    --------
+    >>> from mcsensors import datasets
+    >>> cal = from_ardupilot(datasets.load_ardupilot_pixhawk_dataflash().params, instance=1)   # real log
+    >>> cal.b.round(3).tolist(), np.diag(cal.K).round(4).tolist()
+    ([-0.06, 0.136, -1.278], [1.0114, 1.0061, 1.0051])
+    """
     if instance not in _AP_OFF:
         raise ValueError("ArduPilot has accelerometer instances 0, 1 and 2")
     try:
