@@ -33,8 +33,12 @@ Calibration: :func:`zhang` is Zhang's planar method written out here
 (normalised DLT homographies, the closed form from the image of the absolute
 conic, extrinsics per view, then Levenberg–Marquardt on the reprojection
 error); :func:`calibrate_chessboard` is the OpenCV pipeline
-(``findChessboardCorners``, ``cornerSubPix``, ``calibrateCameraExtended``).
-Both return a :class:`CameraCalibration`.
+(``findChessboardCorners``, ``cornerSubPix``, ``calibrateCameraExtended``), which
+searches HD views downscaled, refines at full resolution and falls back to the full
+image and ``findChessboardCornersSB``; :func:`calibrate_charuco` does the same with
+ChArUco boards, whose numbered corners let partial views count. All return a
+:class:`CameraCalibration`. :func:`render_planar_target` renders photograph-like
+views of a target with known intrinsics and pose, for tests and benchmarks.
 
 Conventions: points are rows, ``(N, 3)`` in metres (``(N, 2)`` pixels in the
 image); the camera frame has ``x`` right, ``y`` down, ``z`` along the optical

@@ -202,3 +202,11 @@ def test_tlog_error_paths(tmp_path):
     (tmp_path / "empty.tlog").write_bytes(b"")
     with pytest.raises(ValueError, match="none of the messages"):
         mavlink.read_tlog(tmp_path / "empty.tlog")
+
+
+def test_other_messages_keep_their_numeric_fields():
+    rows = [{"mavpackettype": "HEARTBEAT", "type": 2, "autopilot": 3, "custom_mode": 0},
+            {"mavpackettype": "HEARTBEAT", "type": 2, "autopilot": 12, "custom_mode": 4}]
+    out = mavlink._convert("HEARTBEAT", rows, [0.0, 1.0])
+    assert set(out) == {"t", "type", "autopilot", "custom_mode"}
+    np.testing.assert_array_equal(out["autopilot"], [3, 12])
