@@ -210,3 +210,46 @@ def test_other_messages_keep_their_numeric_fields():
     out = mavlink._convert("HEARTBEAT", rows, [0.0, 1.0])
     assert set(out) == {"t", "type", "autopilot", "custom_mode"}
     np.testing.assert_array_equal(out["autopilot"], [3, 12])
+
+
+@pytest.mark.skipif(not hasattr(__import__("os"), "openpty"), reason="needs a pseudo-terminal (POSIX)")
+def test_record_from_a_serial_port():
+    """The serial path (pyserial), on a pseudo-terminal: the vehicle writes MAVLink 2 bytes into its other end."""
+    import os
+    import tty
+
+    mavutil = mavlink._mavutil()
+    master, slave = os.openpty()
+    tty.setraw(slave)
+    device = os.ttyname(slave)
+
+    def vehicle():                                   # 3 s at 50 Hz, or until the port closes
+        with os.fdopen(master, "wb", buffering=0) as f:
+            mav = mavutil.mavlink.MAVLink(f, srcSystem=7, srcComponent=1)
+            t0 = time.monotonic()
+            k = 0
+            try:
+                while time.monotonic() - t0 < 3.0:
+                    if k % 50 == 0:
+                        mav.heartbeat_send(2, 3, 0, 0, 3)
+                    mav.scaled_imu_send(20 * k, 10, -20, -1000, 1, 2, 3, 300, 0, 450, 3150)
+                    k += 1
+                    time.sleep(0.02)
+            except OSError:                          # the other end was closed: the test is over
+                pass
+
+    th = threading.Thread(target=vehicle, daemon=True)
+    th.start()
+    try:
+        rec = mavlink.record(device, baud=57600, count=30, messages=["SCALED_IMU"], progress=False)
+    finally:
+        os.close(slave)
+        th.join(timeout=10)
+    assert not th.is_alive()
+    assert rec.stopped_by == "count" and rec.counts == {"SCALED_IMU": 30} and rec.sysid == 7
+    imu = rec.imu()
+    np.testing.assert_allclose(imu.acc[0], np.array([10, -20, -1000]) * mavlink.G_MAVLINK * 1e-3)
+    np.testing.assert_allclose(imu.gyro[0], [1e-3, 2e-3, 3e-3])
+    np.testing.assert_allclose(imu.mag[0], [0.3, 0.0, 0.45])
+    np.testing.assert_allclose(imu.temp_c, 31.5)
+    np.testing.assert_allclose(np.diff(rec["SCALED_IMU"]["t_boot"]), 0.02)
