@@ -69,7 +69,9 @@ Recording your own Pixhawk, step by step
 Examples
 --------
 >>> import threading
->>> vehicle = threading.Thread(target=simulate_vehicle, args=(14561,), kwargs=dict(duration=3.0))
+>>> import numpy as np
+>>> vehicle = threading.Thread(target=simulate_vehicle, args=(14561,),
+...                            kwargs=dict(duration=3.0, rng=np.random.default_rng(0)))
 >>> vehicle.start()
 >>> rec = record("udpin:127.0.0.1:14561", count=40, messages=["SCALED_IMU"], progress=False)
 >>> vehicle.join()
@@ -520,6 +522,8 @@ def simulate_vehicle(port: int, *, duration: float = 5.0, rate_hz: float = 50.0,
 
     Parameters
     ----------
+    rng : numpy.random.Generator
+        Draws the sensors' noise (required).
     requests : list, optional
         If given, the ``COMMAND_LONG`` and ``REQUEST_DATA_STREAM`` messages it receives are appended.
 
@@ -534,7 +538,8 @@ def simulate_vehicle(port: int, *, duration: float = 5.0, rate_hz: float = 50.0,
         raise ValueError(f"the simulated vehicle only talks to the loopback address 127.x.x.x, not {host!r}")
     if not (0 < duration <= 600):
         raise ValueError(f"duration must be between 0 and 600 s, got {duration!r}")
-    rng = np.random.default_rng(0) if rng is None else rng
+    if rng is None:
+        raise ValueError("pass rng=np.random.default_rng(seed): the simulated sensors' noise is random")
     conn = mavutil.mavlink_connection(f"udpout:{host}:{port}", source_system=1, source_component=1)
     mav = conn.mav
     g = G_MAVLINK

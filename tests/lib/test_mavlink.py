@@ -26,7 +26,8 @@ class _Vehicle:
         self.port = _free_udp_port()
         self.requests = []
         self.thread = threading.Thread(target=mavlink.simulate_vehicle, args=(self.port,),
-                                       kwargs=dict(duration=duration, requests=self.requests, **kw), daemon=True)
+                                       kwargs=dict(duration=duration, requests=self.requests,
+                                                   rng=np.random.default_rng(self.port), **kw), daemon=True)
 
     def __enter__(self):
         self.thread.start()
@@ -179,9 +180,11 @@ def test_simulated_vehicle_only_talks_to_loopback_and_is_bounded():
     with pytest.raises(ValueError, match="loopback"):
         mavlink.simulate_vehicle(14550, host="192.168.1.1")
     with pytest.raises(ValueError, match="duration"):
-        mavlink.simulate_vehicle(14550, duration=1e6)
+        mavlink.simulate_vehicle(14550, duration=1e6, rng=np.random.default_rng(1))
+    with pytest.raises(ValueError, match="rng"):
+        mavlink.simulate_vehicle(14550, duration=1.0)
     t = time.monotonic()
-    sent = mavlink.simulate_vehicle(_free_udp_port(), duration=5.0, max_messages=30)
+    sent = mavlink.simulate_vehicle(_free_udp_port(), duration=5.0, max_messages=30, rng=np.random.default_rng(1))
     assert sent >= 30 and time.monotonic() - t < 2
 
 
