@@ -157,7 +157,8 @@ class Checker:
         return np.random.default_rng(derive(self._secret, self.assignment, self.student, self.cell, tag))
 
     def cached(self, key: str, make):
-        """``make()`` once per notebook (data sets several checks share)."""
+        """``make()`` once per notebook, before and after it ran: data sets and reference results, never
+        anything computed from an answer."""
         if key not in self.memo:
             self.memo[key] = make()
         return self.memo[key]
@@ -233,6 +234,7 @@ class Plan:
     forbidden: dict
     forbidden_cv2: tuple = ()
     block: dict = field(default_factory=dict)
+    memo: dict = field(default_factory=dict, repr=False)  # data sets drawn before the notebook ran, reused after
 
     def inputs(self) -> dict:
         """What the kernel gets (``MCSENSORS_GRADING_INPUTS``): seeds and questions, no expected value."""
@@ -254,7 +256,8 @@ def plan(assignment_dir, assignment: str, student: str, secret: bytes) -> Plan |
         asks[cell] = c.asks
     return Plan(assignment, student, checks, secret, seeds, asks, dict(getattr(mod, "FORBIDDEN", {})),
                 tuple(getattr(mod, "FORBIDDEN_CV2", ())),
-                {cell: [list(pair) for pair in pairs] for cell, pairs in getattr(mod, "BLOCK_WHILE_CHECKING", {}).items()})
+                {cell: [list(pair) for pair in pairs] for cell, pairs in getattr(mod, "BLOCK_WHILE_CHECKING", {}).items()},
+                memo)
 
 
 def kernel_startup(p: Plan | None) -> str:
@@ -281,7 +284,7 @@ def kernel_startup(p: Plan | None) -> str:
 
 def judge(p: Plan, reports: dict) -> dict:
     """``{cell: None (passed) or the reason it failed}`` from the kernel's ``{cell: [reports]}``."""
-    memo: dict = {}
+    memo = p.memo  # the same data sets as before the notebook ran (checks draw them deterministically)
     out = {}
     for cell, fn in p.checks.items():
         got = reports.get(cell, [])
