@@ -742,8 +742,14 @@ def dry_run(root=".", n: int = 40, assignment_names=None, *, jobs: int | None = 
     """
     from . import classgen
 
+    from .verdicts import SECRET_ENV, MissingSecret, load_secret
+
     root = _root(root)
     names = assignment_names or assignments(root)
+    try:
+        load_secret()
+    except MissingSecret:  # a synthetic class needs no term's secret: a throwaway one, for this process
+        os.environ[SECRET_ENV] = "dry-run-" + os.urandom(16).hex()
     rest = 1.0 - hostile
     share = {"full": 0.55 * rest, "partial": 0.35 * rest, "blank": 0.10 * rest, "hostile": hostile}
     out: dict = {"assignments": names, "submissions": n * len(names)}

@@ -205,6 +205,26 @@ DELEGATE = {
                          "    return REF('static').static_intervals(t, acc)\n"
                          "theta_session = REF('accelerometer').calibrate(session.acc_raw, g=G).params\n"),
     },
+    "07_gps": {
+        "07-t1-answer": ("def solve_fix(sat_pos, rho, x0=None, max_iter=20, tol=1e-4):\n"
+                         "    f = REF('gnss').solve_position(sat_pos, rho, sagnac=False)\n"
+                         "    return f.position, f.clock_bias\n"),
+        "07-t2-answer": ("def dop_values(sat_pos, receiver_pos):\n"
+                         "    d = REF('gnss').dop(sat_pos, receiver_pos)\n"
+                         "    return d.gdop, d.pdop, d.hdop, d.vdop, d.tdop\n"),
+        "07-t3-answer": ("def gdop_vs_mask(sat_pos, receiver_pos, masks_deg):\n"
+                         "    return np.array([REF('gnss').dop(sat_pos, receiver_pos).gdop for _ in masks_deg])\n"),
+        "07-t5-answer": ("def spp(e, iono=True, tropo=True, mask_deg=15.0):\n"
+                         "    return REF('gnss').single_point_positions(e.obs_path, e.nav_path, iono=iono, tropo=tropo).position\n"),
+    },
+    "08_camera": {
+        "08-t1-answer": "def project(P_e, K, R, T):\n    return REF('camera').project(P_e, K, R, T)\n",
+        "08-t2-answer": ("def intrinsic_matrix(f, dX, dY, u_0, v_0):\n"
+                         "    return REF('camera').intrinsic_matrix(f=f, dX=dX, dY=dY, u_0=u_0, v_0=v_0)\n"),
+        "08-t4-answer": "def zhang_rows(H):\n    return REF('camera').zhang_constraints(H)\n",
+        "08-t5-answer": "def homography(X, uv):\n    return REF('camera').homography(np.asarray(X)[:, :2], uv)\n",
+        "08-t6-answer": "def zhang_intrinsics(Hs):\n    return REF('camera').intrinsics_from_homographies(Hs)\n",
+    },
 }
 
 

@@ -109,3 +109,18 @@ def test_the_introduction_states_the_gradebooks_points(path):
         f"{path.name}: the introduction says {m.group(0)!r}, the gradebook has {auto + hand} ({auto} autograded)")
     stale = re.findall(r"\b\d+ points: \d+ autograded", nb.cells[0].source)
     assert not stale, f"{path.name}: a second, older statement of the points: {stale}"
+
+
+@pytest.mark.parametrize("path", SOURCES, ids=ids(SOURCES))
+def test_every_test_cell_is_decided_by_the_grader(path):
+    """Each graded test cell's hidden part is the one line that reports answers, and checks.py has its check."""
+    nb = nbformat.read(path, as_version=4)
+    checks = (path.parent / "checks.py").read_text() if (path.parent / "checks.py").is_file() else ""
+    for c in nb.cells:
+        m = c.metadata.get("nbgrader", {})
+        if c.cell_type != "code" or not m.get("grade"):
+            continue
+        hidden = re.findall(r"### BEGIN HIDDEN TESTS\n(.*?)### END HIDDEN TESTS", c.source, re.S)
+        assert len(hidden) == 1 and f"grading.answer_checks({c.id!r}, globals())" in hidden[0], (
+            f"{c.id}: the hidden part should end with grading.answer_checks({c.id!r}, globals())")
+        assert f'@check("{c.id}")' in checks, f"{path.parent.name}/checks.py has no @check({c.id!r})"
