@@ -4,10 +4,7 @@
 PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
-STAMP  := $(VENV)/.installed
 UV_VERSION := 0.13.8
-# JupyterLab refuses to start as root without this flag (CI and some containers run as root).
-ROOT_FLAG := $(if $(filter 0,$(shell id -u)),--allow-root,)
 # Tests run on all cores; PYTEST_ARGS="-k accelerometer -x" to narrow them down.
 PYTEST_ARGS ?=
 # nbgrader reads nbgrader_config.py in the course root and finds alembic etc. on PATH.
@@ -17,7 +14,8 @@ export PATH := $(CURDIR)/$(BIN):$(PATH)
 .PHONY: help lab test setup lock exercises autograde feedback dryrun clean
 
 help:
-	@echo "make lab        set up .venv (first time only) and open JupyterLab on lectures/"
+	@echo "make lab        set up .venv (first time only) and open JupyterLab on your workspace work/"
+	@echo "                (the same as: python lab.py; on Windows: py lab.py)"
 	@echo "                (INSTRUCTOR=1 also shows nbgrader's Formgrader and Create Assignment)"
 	@echo "make test       set up .venv (first time only) and run the whole test suite"
 	@echo "make exercises  instructors: regenerate exercises/ from solutions/ with nbgrader"
@@ -26,46 +24,40 @@ help:
 	@echo "make feedback   instructors: HTML feedback (hidden tests removed), grades CSV, per-task summary"
 	@echo "make dryrun     instructors: grade a generated class of STUDENTS (40) per assignment"
 	@echo "                (SERIAL=1 grades it a second time with one worker and compares)"
-	@echo "make lock       refresh requirements.lock after editing pyproject.toml"
+	@echo "make lock       refresh requirements.lock and requirements-test.lock after editing pyproject.toml"
 	@echo "make clean      remove .venv, caches and grading output"
 
-setup: $(STAMP)
+# The set-up lives in lib/mcsensors/lab.py (`python lab.py`, for students without make): it creates
+# .venv and syncs it to requirements.lock (runtime) or requirements-test.lock (runtime + test tools),
+# only when a lock, pyproject.toml or the JupyterLab settings changed.
+setup:
+	@$(PYTHON) lab.py --setup-only
 
-# The venv is rebuilt only when the lock file or the package metadata change.
-$(STAMP): requirements.lock pyproject.toml jupyter-config/overrides.json
-	@$(PYTHON) -c 'import sys; sys.exit(0 if sys.version_info >= (3, 11) else "mcsensors needs Python >= 3.11 (nbgrader 0.9 does); found " + sys.version.split()[0])'
-	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --disable-pip-version-check uv==$(UV_VERSION)
-	$(BIN)/uv pip sync --python $(BIN)/python --compile-bytecode requirements.lock
-	$(BIN)/uv pip install --python $(BIN)/python --no-deps --compile-bytecode -e .
-	@mkdir -p $(VENV)/share/jupyter/lab/settings
-	cp jupyter-config/overrides.json $(VENV)/share/jupyter/lab/settings/overrides.json
-	@touch $@
-
-# Students get JupyterLab without nbgrader's instructor panels; INSTRUCTOR=1 shows them.
-LAB_CONFIG := $(if $(INSTRUCTOR),,JUPYTER_CONFIG_PATH="$(CURDIR)/jupyter-config/student")
-
-# LAB_ARGS passes more options to JupyterLab and LAB_ROOT serves another folder (the browser
-# tests choose port, token and a scratch copy of the notebooks).
+# LAB_ARGS passes more options to JupyterLab and LAB_COURSE serves the workspace of another clone
+# (the browser tests choose port, token and a scratch clone).
 LAB_ARGS ?=
-LAB_ROOT ?= $(CURDIR)
+LAB_COURSE ?=
 
-lab: $(STAMP)
-	$(LAB_CONFIG) $(BIN)/jupyter lab --ip=127.0.0.1 $(ROOT_FLAG) \
-		--ServerApp.root_dir="$(LAB_ROOT)" --LabApp.default_url=/lab/tree/lectures/00_overview.ipynb $(LAB_ARGS)
+# Students get their workspace work/ without nbgrader's instructor panels; INSTRUCTOR=1 serves the
+# repository with them.
+lab:
+	$(PYTHON) lab.py $(if $(INSTRUCTOR),--instructor) $(if $(LAB_COURSE),--course "$(LAB_COURSE)") $(LAB_ARGS)
 
-test: $(STAMP)
+test:
+	@$(PYTHON) lab.py --setup-only --test
 	$(BIN)/python -m pytest -n auto --dist loadgroup $(PYTEST_ARGS)
 
+# Two locks, the test one constrained by the runtime one, so both pin the same versions.
 lock:
 	@test -x $(BIN)/uv || { $(PYTHON) -m venv $(VENV) && $(BIN)/python -m pip install --quiet uv==$(UV_VERSION); }
-	$(BIN)/uv pip compile pyproject.toml --extra test --python-version 3.11 --universal \
-		--quiet -o requirements.lock
+	$(BIN)/uv pip compile pyproject.toml --python-version 3.11 --universal --quiet -o requirements.lock
+	$(BIN)/uv pip compile pyproject.toml --extra test -c requirements.lock --python-version 3.11 --universal \
+		--quiet -o requirements-test.lock
 
 # ---- instructors -------------------------------------------------------------------------
 ASSIGNMENTS := $(notdir $(wildcard solutions/[0-9]*))
 
-exercises: $(STAMP)
+exercises: setup
 	@for a in $(ASSIGNMENTS); do \
 		$(BIN)/nbgrader generate_assignment $$a --force --log-level=WARN || exit 1; \
 		echo "released $$a -> exercises/$$a"; \
@@ -77,14 +69,14 @@ JOBS ?=
 SANDBOX ?= auto
 STUDENTS ?= 40
 
-autograde: $(STAMP)
+autograde: setup
 	@test -n "$(SUBMISSIONS)" || { echo "usage: make autograde SUBMISSIONS=<dir with <student>/<assignment>/*.ipynb>"; exit 2; }
 	$(BIN)/python -m mcsensors.course autograde "$(SUBMISSIONS)" --sandbox=$(SANDBOX) $(if $(JOBS),--jobs=$(JOBS))
 
-feedback: $(STAMP)
+feedback: setup
 	$(BIN)/python -m mcsensors.course feedback $(if $(SUBMISSIONS),--submissions "$(SUBMISSIONS)")
 
-dryrun: $(STAMP)
+dryrun: setup
 	$(BIN)/python -m mcsensors.course dryrun --students $(STUDENTS) $(if $(JOBS),--jobs=$(JOBS)) $(if $(SERIAL),--serial)
 
 clean:

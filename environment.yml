@@ -17,6 +17,9 @@ dependencies:
   - jupyterlab>=4.2,<5
   - nbgrader>=0.9,<0.10
   - pyulog>=1.0
+  - nbclient>=0.10
+  - nbformat>=5.10
+  - ipykernel>=6.29
   - pip:
       - opencv-python-headless>=4.9
       - georinex>=1.16

@@ -16,6 +16,10 @@ pytestmark = [pytest.mark.browser, pytest.mark.slow, pytest.mark.xdist_group("br
 def _open(page, base, token, path):
     page.goto(f"{base}/lab/workspaces/{uuid.uuid4().hex}/tree/{path}?token={token}&reset")
     page.wait_for_selector(".jp-NotebookPanel", state="visible")
+    # Let the kernel finish starting: a tab closed while its kernel's websocket is still being set up
+    # makes jupyter_server log a traceback (its select_subprotocol after on_close), which is not the
+    # student's first hour.
+    page.wait_for_selector(".jp-Notebook-ExecutionIndicator[data-status='idle']", timeout=120_000)
 
 
 def test_overview_renders_and_its_links_resolve(lab, page, tmp_path):
@@ -42,7 +46,7 @@ def test_overview_renders_and_its_links_resolve(lab, page, tmp_path):
     assert not missing, f"the overview does not link {missing}"
 
 
-def test_student_view_hides_instructor_tools(lab, page):
+def test_student_view_hides_instructor_tools(lab, page, tmp_path):
     base, token, root = lab
     nb = next(iter(sorted((root / "exercises").glob("*/*.ipynb"))))
     _open(page, base, token, str(nb.relative_to(root)))
@@ -57,3 +61,14 @@ def test_student_view_hides_instructor_tools(lab, page):
     # the formgrader server extension is off for students
     resp = page.request.get(f"{base}/formgrader?token={token}")
     assert resp.status == 404
+    # and so is the assignment list (it needs nbgrader's exchange, which only JupyterHub has): no
+    # "Error fetching courses!", no exchange traceback in the log (checked after every browser test)
+    assert "Assignment List" not in text
+    page.locator("#jp-MainMenu").get_by_text("Nbgrader", exact=True).first.click() if page.locator(
+        "#jp-MainMenu").get_by_text("Nbgrader", exact=True).count() else None
+    page.wait_for_timeout(500)
+    page.screenshot(path=str(tmp_path / "nbgrader-menu.png"))
+    assert "Assignment List" not in page.locator("body").inner_text()
+    page.keyboard.press("Escape")
+    for url in ("assignments", "courses"):
+        assert page.request.get(f"{base}/{url}?course_id=mcsensors&token={token}").status == 404, url
