@@ -30,14 +30,32 @@ def test_environment_yml_matches_pyproject():
     assert tuple(map(int, python.lstrip("=").split("."))) >= tuple(map(int, required.split(".")))
 
 
-def test_lock_file_pins_every_dependency():
-    lock = (ROOT / "requirements.lock").read_text()
-    pinned = {m.group(1).lower() for m in re.finditer(r"^([A-Za-z0-9_.\-]+)==", lock, re.M)}
-    project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
-    names = [_split(r)[0] for r in project["dependencies"] + project["optional-dependencies"]["test"]]
-    missing = [n for n in names if n not in pinned]
-    assert not missing, f"requirements.lock lacks {missing}: run `make lock`"
+def _pins(name):
+    lock = (ROOT / name).read_text()
+    return {m.group(1).lower(): m.group(2) for m in re.finditer(r"^([A-Za-z0-9_.\-]+)==(\S+)", lock, re.M)}
 
+
+def test_lock_files_pin_every_dependency():
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
+    runtime, test = _pins("requirements.lock"), _pins("requirements-test.lock")
+    missing = [n for n in (_split(r)[0] for r in project["dependencies"]) if n not in runtime]
+    assert not missing, f"requirements.lock lacks {missing}: run `make lock`"
+    names = [_split(r)[0] for r in project["dependencies"] + project["optional-dependencies"]["test"]]
+    missing = [n for n in names if n not in test]
+    assert not missing, f"requirements-test.lock lacks {missing}: run `make lock`"
+
+
+def test_students_get_no_test_tools_and_the_same_versions():
+    """`make lab` syncs requirements.lock: no pytest, xdist or playwright; `make test` the same pins and those."""
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
+    runtime, test = _pins("requirements.lock"), _pins("requirements-test.lock")
+    tools = [_split(r)[0] for r in project["optional-dependencies"]["test"]]
+    leaked = [n for n in tools if n in runtime and n not in {_split(r)[0] for r in project["dependencies"]}
+              and n not in ("pyyaml",)]   # pyyaml: jupyter_events needs it at run time anyway
+    assert not leaked, f"requirements.lock installs test tools {leaked} for students"
+    assert {"pytest", "pytest-xdist", "playwright"}.isdisjoint(runtime)
+    differ = {n: (v, test.get(n)) for n, v in runtime.items() if test.get(n) != v}
+    assert not differ, f"the two locks pin different versions {differ}: run `make lock`"
 
 
 def test_xdist_keeps_a_group_on_one_worker(tmp_path):

@@ -228,6 +228,8 @@ def jupyter_command(p: Plan, extra=()) -> tuple:
     env = dict(os.environ)
     # A PYTHONPATH set to run this file from a clean clone must not reach the kernels.
     env.pop("PYTHONPATH", None)
+    # JupyterLab's terminals then find the course's python, jupyter and nbgrader first (as `make` does).
+    env["PATH"] = os.pathsep.join([str(p.python.parent), env.get("PATH", "")])
     args = [str(p.python), "-m", "jupyterlab", "--ip=127.0.0.1",
             "--LabApp.default_url=/lab/tree/lectures/00_overview.ipynb"]
     if hasattr(os, "geteuid") and os.geteuid() == 0:

@@ -92,7 +92,7 @@ def lab(tmp_path_factory, course):
     proc = subprocess.Popen(["make", "--no-print-directory", "-C", str(ROOT), "lab", f"LAB_ARGS={args}",
                              f"LAB_COURSE={clone}"],
                             env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
-    LOG["path"] = log_path
+    LOG["path"], LOG["home"] = log_path, env["HOME"]
     base = f"http://127.0.0.1:{port}"
     try:
         deadline = time.time() + 60

@@ -1,0 +1,94 @@
+"""A student's work survives course updates (issue 17): JupyterLab serves the workspace, not the clone.
+
+Open, edit, run and save a lecture and an assignment in the browser; the clone stays clean; the course
+is updated upstream in both notebooks; `git pull` succeeds; the start's update step keeps the
+student's edits and puts the new versions beside them, where the browser opens them.
+"""
+
+from __future__ import annotations
+
+import datetime as dt
+import os
+import subprocess
+import sys
+import uuid
+
+import nbformat
+import pytest
+
+from .conftest import LOG, git
+
+pytestmark = [pytest.mark.browser, pytest.mark.slow, pytest.mark.xdist_group("browser")]
+
+LECTURE = "lectures/00_overview.ipynb"
+ASSIGNMENT = "exercises/01_accelerometer/01_accelerometer.ipynb"
+
+
+def _open(page, base, token, path):
+    page.goto(f"{base}/lab/workspaces/{uuid.uuid4().hex}/tree/{path}?token={token}&reset")
+    page.wait_for_selector(".jp-NotebookPanel", state="visible")
+    page.wait_for_selector(".jp-Notebook-ExecutionIndicator[data-status='idle']", timeout=120_000)
+
+
+def _edit_run_save(page, marker):
+    """Add a code cell at the top that prints ``marker``, run it, save the notebook."""
+    page.locator(".jp-NotebookPanel:visible .jp-Cell").first.click()
+    page.keyboard.press("Escape")
+    page.keyboard.press("a")                       # a new cell above the first one
+    page.keyboard.press("Enter")
+    page.keyboard.type(f"print('{marker}')")
+    page.keyboard.press("Shift+Enter")
+    page.locator(".jp-OutputArea-output", has_text=marker).first.wait_for(timeout=120_000)
+    page.keyboard.press("Control+s")
+    page.wait_for_function("() => !document.querySelector('.jp-NotebookPanel:not(.lm-mod-hidden) "
+                           ".jp-mod-dirty, .lm-TabBar-tab.jp-mod-current.jp-mod-dirty')", timeout=30_000)
+
+
+def _printed(path, marker):
+    nb = nbformat.read(path, as_version=4)
+    return any(marker in "".join(o.get("text", "")) for c in nb.cells if c.cell_type == "code"
+               for o in c.get("outputs", []))
+
+
+def _update_upstream(upstream, rel, text):
+    nb = nbformat.read(upstream / rel, as_version=4)
+    nb.cells.insert(0, nbformat.v4.new_markdown_cell(text))   # on top: JupyterLab renders lazily
+    nbformat.write(nb, upstream / rel)
+
+
+def test_edits_survive_a_course_update(lab, course, page, tmp_path):
+    base, token, ws = lab
+    upstream, clone = course["upstream"], course["clone"]
+    marks = {LECTURE: f"student-lecture-{uuid.uuid4().hex[:6]}", ASSIGNMENT: f"student-answer-{uuid.uuid4().hex[:6]}"}
+    for rel, marker in marks.items():
+        _open(page, base, token, rel)
+        _edit_run_save(page, marker)
+        page.screenshot(path=str(tmp_path / (rel.replace("/", "_") + "-edited.png")))
+        assert _printed(ws / rel, marker), f"the saved {rel} in the workspace lacks the student's run"
+    # Nothing a student did touched a tracked file: `git pull` can never abort.
+    assert git("status", "--porcelain", cwd=clone) == ""
+    # The course is updated in both notebooks, and the student pulls.
+    update = f"Course update {uuid.uuid4().hex[:6]}"
+    for rel in marks:
+        _update_upstream(upstream, rel, update)
+    git("commit", "-qam", "update the overview and assignment 1", cwd=upstream)
+    git("pull", "-q", "--ff-only", cwd=clone)
+    # The next start brings the update in (--update-only: the same step without starting JupyterLab).
+    env = dict(os.environ, HOME=LOG["home"])    # the server's, where the notebooks get trusted
+    out = subprocess.run([sys.executable, "-m", "mcsensors.lab", "--no-venv", "--update-only", "--course", str(clone)],
+                         capture_output=True, text=True, check=True, timeout=300, env=env).stdout
+    today = dt.date.today().isoformat()
+    for rel, marker in marks.items():
+        assert _printed(ws / rel, marker), f"the update lost the student's work in {rel}"
+        stem, _, _ = rel.rpartition(".ipynb")
+        new = f"{stem}.new-{today}.ipynb"
+        assert update in (ws / new).read_text(encoding="utf-8"), f"{new} is not the new version"
+        assert not _printed(ws / new, marker)
+        assert rel in out and new in out, out
+        assert new in (ws / "COURSE-UPDATES.md").read_text(encoding="utf-8")
+    assert git("status", "--porcelain", cwd=clone) == ""
+    # The student finds the new version in JupyterLab.
+    new_lecture = f"lectures/00_overview.new-{today}.ipynb"
+    _open(page, base, token, new_lecture)
+    page.locator(".jp-RenderedMarkdown", has_text=update).first.wait_for(timeout=60_000)
+    page.screenshot(path=str(tmp_path / "new-version.png"))

@@ -1,0 +1,93 @@
+"""The students' entry point `python lab.py` / `python -m mcsensors.lab` (issue 17), run directly.
+
+Its set-up and dry-run paths, without starting JupyterLab: the browser tests start it for real.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import nbformat
+from nbformat.sign import NotebookNotary
+
+from mcsensors import lab, workspace
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _course(tmp_path):
+    c = tmp_path / "course"
+    (c / "lectures").mkdir(parents=True)
+    nb = nbformat.v4.new_notebook()
+    nb.cells = [nbformat.v4.new_code_cell("1 + 1", outputs=[nbformat.v4.new_output(
+        "display_data", data={"text/html": "<b>2</b>"})])]
+    nbformat.write(nb, c / "lectures" / "00_overview.ipynb")
+    return c
+
+
+def test_dry_run_with_the_standard_library_only_changes_nothing(tmp_path):
+    course = _course(tmp_path)
+    # -S: no site-packages, as on a fresh machine before the set-up
+    out = subprocess.run([sys.executable, "-S", str(ROOT / "lab.py"), "--dry-run", "--course", str(course)],
+                         capture_output=True, text=True, check=True, timeout=120)
+    assert "your workspace was created with 1 files" in out.stdout
+    assert f"--ServerApp.root_dir={course / 'work'}" in out.stdout
+    assert not (course / "work").exists(), "a dry run wrote the workspace"
+
+
+def test_update_only_seeds_and_trusts_the_workspace(tmp_path):
+    course = _course(tmp_path)
+    env = dict(os.environ, JUPYTER_DATA_DIR=str(tmp_path / "data"))
+    cmd = [sys.executable, "-m", "mcsensors.lab", "--no-venv", "--update-only", "--course", str(course)]
+    out = subprocess.run(cmd, capture_output=True, text=True, check=True, timeout=120, env=env)
+    assert "created with 1 files" in out.stdout
+    ws = course / "work"
+    nb = nbformat.read(ws / "lectures" / "00_overview.ipynb", as_version=4)
+    notary = NotebookNotary(data_dir=str(tmp_path / "data"))
+    assert notary.check_signature(nb), "the course's notebook copied into the workspace is not trusted"
+    assert (ws / workspace.MANIFEST).exists()
+    again = subprocess.run(cmd, capture_output=True, text=True, check=True, timeout=120, env=env)
+    assert "Course updates" not in again.stdout, "an unchanged course reported updates"
+
+
+def test_plan_installs_once_and_a_test_install_serves_the_lab(tmp_path):
+    root = tmp_path / "repo"
+    (root / "jupyter-config").mkdir(parents=True)
+    for name in (*lab.LOCKS.values(), "pyproject.toml", "jupyter-config/overrides.json"):
+        shutil.copy(ROOT / name, root / name)
+    p = lab.plan(root, profile="runtime", use_venv=True)
+    assert p.install == "runtime" and p.venv == root / ".venv"
+    # pretend `make test` set the venv up
+    lab.venv_python(p.venv).parent.mkdir(parents=True)
+    lab.venv_python(p.venv).write_text("")
+    (p.venv / lab.STAMP).write_text(json.dumps({"test": lab._fingerprint(root, "test")}))
+    assert lab.plan(root, profile="runtime", use_venv=True).install is None
+    assert lab.plan(root, profile="test", use_venv=True).install is None
+    (root / "requirements-test.lock").write_text((ROOT / "requirements-test.lock").read_text() + "\n# changed\n")
+    assert lab.plan(root, profile="test", use_venv=True).install == "test"
+
+
+def test_student_and_instructor_command_lines(tmp_path):
+    p = lab.plan(course=_course(tmp_path), use_venv=False)
+    cmd, env = lab.jupyter_command(p, ["--no-browser"])
+    config = env["JUPYTER_CONFIG_PATH"].split(os.pathsep)
+    assert config[:2] == [str(ROOT / "jupyter-config" / "student"), str(ROOT / "jupyter-config" / "common")]
+    assert f"--ServerApp.root_dir={p.workspace}" in cmd and cmd[-1] == "--no-browser"
+    assert "PYTHONPATH" not in env
+    if os.name != "nt":
+        assert "--KernelManager.transport=ipc" in cmd
+    p = lab.plan(course=p.course, use_venv=False, instructor=True)
+    cmd, env = lab.jupyter_command(p)
+    assert str(ROOT / "jupyter-config" / "student") not in env["JUPYTER_CONFIG_PATH"]
+    assert f"--ServerApp.root_dir={p.course}" in cmd
+
+
+def test_make_and_the_entry_point_pin_the_same_uv():
+    make = re.search(r"^UV_VERSION := (\S+)", (ROOT / "Makefile").read_text(), re.M).group(1)
+    assert make == lab.UV_VERSION
