@@ -20,7 +20,7 @@ from .conftest import LOG, git
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow, pytest.mark.xdist_group("browser")]
 
-LECTURE = "lectures/00_overview.ipynb"
+LECTURE = "lectures/04_ultrasonic.ipynb"   # the one whose Validate used to save into the clone
 ASSIGNMENT = "exercises/01_accelerometer/01_accelerometer.ipynb"
 
 
@@ -38,6 +38,13 @@ def _edit_run_save(page, marker):
     page.keyboard.press("Enter")
     page.keyboard.type(f"print('{marker}')")
     page.keyboard.press("Shift+Enter")
+    # A notebook without a kernel (the overview) asks for one on the first run.
+    select = page.locator(".jp-Dialog button", has_text="Select")
+    try:
+        select.wait_for(timeout=3000)
+        select.click()
+    except Exception:
+        pass
     page.locator(".jp-OutputArea-output", has_text=marker).first.wait_for(timeout=120_000)
     page.keyboard.press("Control+s")
     page.wait_for_function("() => !document.querySelector('.jp-NotebookPanel:not(.lm-mod-hidden) "
@@ -88,7 +95,7 @@ def test_edits_survive_a_course_update(lab, course, page, tmp_path):
         assert new in (ws / "COURSE-UPDATES.md").read_text(encoding="utf-8")
     assert git("status", "--porcelain", cwd=clone) == ""
     # The student finds the new version in JupyterLab.
-    new_lecture = f"lectures/00_overview.new-{today}.ipynb"
+    new_lecture = LECTURE.replace(".ipynb", f".new-{today}.ipynb")
     _open(page, base, token, new_lecture)
     page.locator(".jp-RenderedMarkdown", has_text=update).first.wait_for(timeout=60_000)
     page.screenshot(path=str(tmp_path / "new-version.png"))

@@ -81,8 +81,12 @@ def _build_class():
             self.receiver = gnss.geodetic_to_ecef(RECEIVER_LLH)
             self.iono_vertical_m = float(iono_vertical_m)
             self._render_enabled = render
-            style = {"description_width": "150px"}
-            lay = W.Layout(width="420px")
+            # Wide enough for the longest description ("pseudorange noise σ (m)") at JupyterLab's font.
+            style = {"description_width": "170px"}
+            lay = W.Layout(width="430px")
+            # Checkboxes sized to their text: ipywidgets' default width cuts long descriptions.
+            def box():
+                return {"indent": False, "layout": W.Layout(width="auto")}
             self.controls = {
                 "n_sats": W.IntSlider(value=n_sats, min=4, max=_N_MAX, description="satellites", style=style,
                                       layout=lay),
@@ -96,9 +100,10 @@ def _build_class():
                                                description="receiver clock δt_r (µs)", style=style, layout=lay),
                 "noise_m": W.FloatSlider(value=noise_m, min=0.0, max=30.0, step=0.5,
                                          description="pseudorange noise σ (m)", style=style, layout=lay),
-                "iono": W.Checkbox(value=iono, description="ionosphere delays the signals"),
-                "iono_model": W.Checkbox(value=iono_model, description="remove it with a model (half is left)"),
-                "estimate_clock": W.Checkbox(value=estimate_clock, description="estimate the receiver clock"),
+                "iono": W.Checkbox(value=iono, description="ionosphere delays the signals", **box()),
+                "iono_model": W.Checkbox(value=iono_model, description="remove it with a model (half is left)",
+                                         **box()),
+                "estimate_clock": W.Checkbox(value=estimate_clock, description="estimate the receiver clock", **box()),
             }
             self.image = W.Image(format="png", layout=W.Layout(width="100%"))
             self.text = W.HTML()
@@ -162,7 +167,7 @@ def _build_class():
             e = st["error_enu"]
             clock = ("clock estimated: b̂ = {:.1f} m (true {:.1f} m)".format(st["clock_bias"], st["clock_bias_true"])
                      if st["values"]["estimate_clock"] else
-                     "clock NOT estimated (b = 0 assumed; true {:.1f} m)".format(st["clock_bias_true"]))
+                     "clock NOT estimated: b = 0 (true {:.1f} m)".format(st["clock_bias_true"]))
             d = st["dop"]
             return {
                 "n_used": n_used,
@@ -288,6 +293,9 @@ def _build_class():
             for ln in a["lines"]:
                 ln.set_data([], [])
             ax2 = a["ax2"]
+            # The title says what the lines are in this state: the clock is removed only when estimated.
+            ax2.set_title("range lines near the receiver (clock removed)" if st["values"]["estimate_clock"]
+                          else "range lines near the receiver (clock not removed)", fontsize=10)
             if st["fix"] is None:
                 a["msg"].set_text(st["message"])
                 a["fixpt"].set_data([], [])
