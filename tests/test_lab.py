@@ -9,9 +9,16 @@ import json
 import os
 import re
 import shutil
+import signal
+import socket
 import subprocess
 import sys
+import tempfile
+import time
+import urllib.request
 from pathlib import Path
+
+import pytest
 
 import nbformat
 from nbformat.sign import NotebookNotary
@@ -91,3 +98,39 @@ def test_student_and_instructor_command_lines(tmp_path):
 def test_make_and_the_entry_point_pin_the_same_uv():
     make = re.search(r"^UV_VERSION := (\S+)", (ROOT / "Makefile").read_text(), re.M).group(1)
     assert make == lab.UV_VERSION
+
+
+@pytest.mark.slow
+def test_instructor_mode_serves_the_formgrader(tmp_path):
+    """`make lab INSTRUCTOR=1` (`--instructor`) keeps nbgrader's instructor panels; students do not get them."""
+    course = _course(tmp_path)
+    shutil.copy(ROOT / "nbgrader_config.py", course / "nbgrader_config.py")
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    runtime = Path(tempfile.mkdtemp(prefix="jr-"))
+    env = dict(os.environ, JUPYTER_RUNTIME_DIR=str(runtime), HOME=str(tmp_path / "home"))
+    log = open(tmp_path / "server.log", "w")
+    proc = subprocess.Popen([sys.executable, "-m", "mcsensors.lab", "--no-venv", "--instructor", "--course", str(course),
+                             "--no-browser", f"--port={port}", "--ServerApp.port_retries=0",
+                             "--IdentityProvider.token=t0k"], env=env, stdout=log, stderr=subprocess.STDOUT,
+                            start_new_session=True)
+    try:
+        deadline = time.time() + 120
+        while True:
+            try:
+                urllib.request.urlopen(f"http://127.0.0.1:{port}/api/status?token=t0k", timeout=2)
+                break
+            except OSError:
+                assert proc.poll() is None and time.time() < deadline, (tmp_path / "server.log").read_text()
+                time.sleep(0.5)
+        with urllib.request.urlopen(f"http://127.0.0.1:{port}/formgrader?token=t0k", timeout=30) as r:
+            assert r.status == 200
+        page = urllib.request.urlopen(f"http://127.0.0.1:{port}/lab?token=t0k", timeout=30).read().decode()
+        assert "@jupyter/nbgrader:create-assignment" not in re.findall(r'"disabledExtensions":\s*\[[^\]]*\]', page)[0]
+    finally:
+        os.killpg(proc.pid, signal.SIGTERM)
+        proc.wait(timeout=30)
+        log.close()
+        shutil.rmtree(runtime, ignore_errors=True)
+    assert not (course / "work").exists(), "instructor mode made a student workspace"

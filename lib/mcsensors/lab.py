@@ -303,6 +303,8 @@ def main(argv=None) -> int:
     if args.dry_run:
         print("start:", " ".join(cmd))
         return 0
+    # nbgrader's formgrader reads nbgrader_config.py from the folder it is started in: the course root.
+    os.chdir(p.course if p.instructor else p.workspace)
     print(f"Opening JupyterLab on {p.course if p.instructor else p.workspace} "
           "(open the URL printed below if no browser window appears; Ctrl+C stops it).", flush=True)
     if os.name == "nt":

@@ -155,7 +155,7 @@ def browser():
 
 @pytest.fixture
 def page(browser, tmp_path, request):
-    context = browser.new_context(viewport={"width": 1400, "height": 900})
+    context = browser.new_context(viewport={"width": 1280, "height": 800})
     pg = context.new_page()
     pg.set_default_timeout(60_000)
     try:

@@ -74,6 +74,28 @@ def test_widget_responds_to_its_slider(lab, page, path, tmp_path):
     page.wait_for_timeout(1500)
     after = _snapshot(box)
     box.screenshot(path=str(tmp_path / (path.replace("/", "_") + "-after.png")))
+    # At 1280 × 800 with the file browser open (the page's size): nothing of the widget hidden.
+    assert page.locator(".jp-FileBrowser").first.is_visible(), "the file browser should be open"
+    page.screenshot(path=str(tmp_path / (path.replace("/", "_") + "-page.png")))
+    # Every value, label and box visible: what the browser shows at its centre is the element itself
+    # (not the picture or the next column drawn over it), and nothing runs past the notebook cell.
+    overlaps = box.evaluate("""box => {
+        const bad = [];
+        const cell = box.closest('.jp-Cell').getBoundingClientRect();
+        for (const el of box.querySelectorAll('.widget-readout, .widget-label, .widget-checkbox, img')) {
+            const a = el.getBoundingClientRect();
+            if (a.width === 0 || a.bottom < 0 || a.top > window.innerHeight) continue;
+            if (a.right > cell.right + 1) bad.push((el.innerText || el.tagName).trim() + ' runs past the cell');
+            if (el.tagName === 'IMG') continue;
+            const hit = document.elementFromPoint((a.left + a.right) / 2, (a.top + a.bottom) / 2);
+            if (hit && !el.contains(hit) && !hit.contains(el)) bad.push((el.innerText || el.className).trim() + ' is covered');
+        }
+        return bad;
+    }""")
+    assert not overlaps, f"covered by the picture or cut off at 1280 × 800: {overlaps}"
+    truncated = box.evaluate("""box => [...box.querySelectorAll('.widget-label, .widget-label-basic, label')]
+        .filter(e => e.scrollWidth > e.clientWidth + 1).map(e => e.innerText)""")
+    assert not truncated, f"truncated labels at 1280 × 800: {truncated}"
     assert after["text"] != before["text"], "the widget's text did not change"
     assert after["images"] != before["images"], "the widget's picture did not change"
     errors = page.locator(".jp-OutputArea-output[data-mime-type='application/vnd.jupyter.stderr']")

@@ -244,12 +244,16 @@ class IntrinsicsApp:
                                continuous_update=True, readout_format=".3g", layout=layout, style=style)
             sl.observe(self._on_slider(k), names="value")
             self._sliders[k] = sl
-        self._image = W.Image(format="png", layout=W.Layout(max_width="720px"))
+        # The picture takes the room left beside the sliders and shrinks with it (never under them):
+        # at 1280 px with the file browser open the output area is about 850 px wide.
+        self._image = W.Image(format="png", layout=W.Layout(flex="1 1 360px", min_width="0", max_width="720px",
+                                                            height="auto", object_fit="contain"))
         self._label = W.HTML()
         self._push()
         groups = [W.HTML("<b>内参 · intrinsics</b>"), *[self._sliders[k] for k in PARAMS[:7]],
                   W.HTML("<b>外参 · pose</b>"), *[self._sliders[k] for k in PARAMS[7:]]]
-        return W.VBox([W.HBox([W.VBox(groups), self._image]), self._label])
+        return W.VBox([W.HBox([W.VBox(groups, layout=W.Layout(flex="0 0 auto")), self._image],
+                              layout=W.Layout(flex_flow="row wrap", align_items="flex-start")), self._label])
 
     def _on_slider(self, name):
         def cb(change):

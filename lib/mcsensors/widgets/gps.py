@@ -111,9 +111,12 @@ def _build_class():
             self._suspended = False
             for c in self.controls.values():
                 c.observe(self._on_change, names="value")
-            left = W.VBox(list(self.controls.values())[:6])
-            right = W.VBox([*list(self.controls.values())[6:], self.text])
-            super().__init__([W.HBox([left, right]), self.image])
+            # The sliders keep their width (their values stay readable); the boxes and the text take the
+            # rest, and go under the sliders when the notebook is narrow (1280 px with the file browser).
+            left = W.VBox(list(self.controls.values())[:6], layout=W.Layout(flex="0 0 auto"))
+            right = W.VBox([*list(self.controls.values())[6:], self.text],
+                           layout=W.Layout(flex="1 1 300px", min_width="300px"))
+            super().__init__([W.HBox([left, right], layout=W.Layout(flex_flow="row wrap")), self.image])
             self.refresh()
 
         # -- the model --------------------------------------------------------------------------
@@ -180,7 +183,9 @@ def _build_class():
         # -- the view ---------------------------------------------------------------------------
         def refresh(self):
             self.state = self.compute()
-            self.text.value = "<br>".join([f"<b>{self.state['fix_text']}</b>", self.state["error_text"],
+            # One fact a line (the fix, then the clock), so no line wraps in the narrow column.
+            fix = "<br>".join(f"<b>{part}</b>" for part in self.state["fix_text"].split("; "))
+            self.text.value = "<br>".join([fix, self.state["error_text"],
                                            self.state["dop_text"],
                                            f"<small>(computed in {self.state['compute_ms']:.1f} ms)</small>"])
             if self._render_enabled:
