@@ -50,7 +50,13 @@ def repo_root() -> Path:
 
 
 def venv_python(venv: Path) -> Path:
-    """The interpreter of a virtual environment, on Windows and elsewhere."""
+    """The interpreter of a virtual environment, on Windows and elsewhere.
+
+    Examples
+    --------
+    >>> venv_python(Path(".venv")).name in ("python", "python.exe")
+    True
+    """
     return venv / ("Scripts/python.exe" if os.name == "nt" else "bin/python")
 
 
@@ -224,7 +230,26 @@ def prepare(p: Plan, *, dry_run=False):
 
 
 def jupyter_command(p: Plan, extra=()) -> tuple:
-    """Stage 3: the command line and environment that start JupyterLab."""
+    """Stage 3: the command line and environment that start JupyterLab.
+
+    Parameters
+    ----------
+    p : Plan
+        From :func:`plan`.
+    extra : sequence of str
+        More options for JupyterLab (``--no-browser``, ``--port=…``).
+
+    Returns
+    -------
+    (list of str, dict)
+        The command and its environment (the students' configuration on ``JUPYTER_CONFIG_PATH``).
+
+    Examples
+    --------
+    >>> cmd, env = jupyter_command(plan(use_venv=False), ["--no-browser"])
+    >>> cmd[1:3], cmd[-1], "jupyter-config" in env["JUPYTER_CONFIG_PATH"]
+    (['-m', 'jupyterlab'], '--no-browser', True)
+    """
     env = dict(os.environ)
     # A PYTHONPATH set to run this file from a clean clone must not reach the kernels.
     env.pop("PYTHONPATH", None)
