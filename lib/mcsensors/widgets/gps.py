@@ -61,6 +61,33 @@ def _iono_delay(el, vertical_m):
     return vertical_m * (1.0 + 16.0 * (0.53 - el / np.pi) ** 3)
 
 
+# Where a satellite's number may go around its dot (sky-plot units, about 1.4 px each).
+_LABEL_OFFSETS = np.array([(4, 4), (-10, 4), (4, -10), (-10, -10), (6, -3), (-13, -3), (-3, 6), (-3, -13)], float)
+
+
+def _label_positions(x, y, shown):
+    """A position for each satellite's number that keeps clear of the other dots and numbers.
+
+    Greedy: each shown number takes the candidate offset farthest from every dot and every number
+    already placed (numbers of neighbouring satellites overlapped with one fixed offset).
+    """
+    pts = np.c_[x, y]
+    placed = []
+    out = pts + _LABEL_OFFSETS[0]
+    for k in np.flatnonzero(shown):
+        cand = pts[k] + _LABEL_OFFSETS + np.array([3.0, 3.0])       # the text's middle, roughly
+        dots = pts[shown & (np.arange(len(pts)) != k)]
+        others = np.vstack([dots, *placed]) if (len(dots) or placed) else np.empty((0, 2))
+        best = 0
+        if len(others):
+            clear = np.min(np.linalg.norm(cand[:, None, :] - others[None, :, :], axis=2), axis=1)
+            # clear enough at 12 units: then prefer the first (upper right) candidates
+            best = int(np.argmax(np.minimum(clear, 12.0) - 0.01 * np.arange(len(cand))))
+        out[k] = pts[k] + _LABEL_OFFSETS[best]
+        placed.append(cand[best][None, :])
+    return [tuple(p) for p in out]
+
+
 class PseudorangeWidget:  # replaced below by a VBox subclass when ipywidgets is importable
     pass
 
@@ -289,8 +316,8 @@ def _build_class():
             used[st["used"]] = True
             a["usedpts"].set_offsets(np.c_[x[used], y[used]])
             a["unused"].set_offsets(np.c_[x[~used], y[~used]])
-            for k, t in enumerate(a["labels"]):
-                t.set_position((x[k] + 3, y[k] + 3))
+            for k, (t, pos) in enumerate(zip(a["labels"], _label_positions(x, y, used))):
+                t.set_position(pos)
                 t.set_visible(bool(used[k]))
             th = np.linspace(0, 2 * np.pi, 121)
             rm = 90.0 - st["values"]["elevation_mask_deg"]
