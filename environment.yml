@@ -1,6 +1,7 @@
 # conda / mamba environment for students on Windows or conda:
 #   conda env create -f environment.yml && conda activate mcsensors
-#   jupyter lab lectures/00_overview.ipynb      (from the repository root)
+#   python -m mcsensors.lab                     (from the repository root: the same student
+#                                               configuration and workspace as `make lab`)
 # Same packages and lower bounds as pyproject.toml's [project] dependencies
 # (tests/test_environment.py checks it). opencv-python-headless comes from PyPI,
 # as on every other platform, so all students run the same OpenCV build.

@@ -134,3 +134,16 @@ def test_instructor_mode_serves_the_formgrader(tmp_path):
         log.close()
         shutil.rmtree(runtime, ignore_errors=True)
     assert not (course / "work").exists(), "instructor mode made a student workspace"
+
+
+def test_an_activated_conda_environment_is_used_as_it_is(monkeypatch, tmp_path):
+    """The README's conda route: no .venv, the same student configuration."""
+    monkeypatch.setenv("CONDA_PREFIX", sys.prefix)
+    assert lab.in_conda()
+    p = lab.plan(course=_course(tmp_path))
+    assert p.venv is None and p.install is None and p.python == Path(sys.executable)
+    cmd, env = lab.jupyter_command(p)
+    assert env["JUPYTER_CONFIG_PATH"].split(os.pathsep)[0] == str(ROOT / "jupyter-config" / "student")
+    # a conda base without the course's packages gets the course's .venv instead
+    monkeypatch.setattr("importlib.util.find_spec", lambda name: None)
+    assert not lab.in_conda()

@@ -72,6 +72,16 @@ def test_edits_survive_a_course_update(lab, course, page, tmp_path):
         _edit_run_save(page, marker)
         page.screenshot(path=str(tmp_path / (rel.replace("/", "_") + "-edited.png")))
         assert _printed(ws / rel, marker), f"the saved {rel} in the workspace lacks the student's run"
+    # The assignment checks itself from a cell (mcsensors.check runs the saved copy in a fresh kernel).
+    page.keyboard.press("Escape")
+    page.keyboard.press("b")
+    page.keyboard.press("Enter")
+    page.keyboard.type("from mcsensors import check; check.this_notebook()")
+    page.keyboard.press("Shift+Enter")
+    summary = page.locator(".jp-OutputArea-output", has_text="tasks pass their visible tests").first
+    summary.wait_for(timeout=300_000)
+    assert "0 of 7 tasks pass" in summary.inner_text() and "not answered yet" in summary.inner_text()
+    page.screenshot(path=str(tmp_path / "check.png"))
     # Nothing a student did touched a tracked file: `git pull` can never abort.
     assert git("status", "--porcelain", cwd=clone) == ""
     # The course is updated in both notebooks, and the student pulls.

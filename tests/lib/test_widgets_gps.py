@@ -99,3 +99,15 @@ def test_compute_is_pure(w):
     assert w.controls["n_sats"].value != 5 or st["n_used"] == 5
     w.controls["n_sats"].value = 5              # as a slider drag would
     assert w.state["dop_text"] == st["dop_text"]
+
+
+def test_the_range_line_title_follows_the_clock_box():
+    """Issue 17: with the clock not estimated the panel no longer says "clock removed"."""
+    from mcsensors.widgets.gps import PseudorangeWidget
+
+    w = PseudorangeWidget()
+    title = lambda: w.figure().axes[1].get_title()  # noqa: E731
+    w.update(estimate_clock=True)
+    assert title().endswith("(clock removed)")
+    w.update(estimate_clock=False)
+    assert title().endswith("(clock not removed)")
