@@ -216,6 +216,11 @@ def prepare(p: Plan, *, dry_run=False):
     from mcsensors import workspace
 
     if p.instructor:
+        # Instructors open the course's own notebooks: trust those (the sources included).
+        if not dry_run:
+            _settings(p.root)
+            _trust(nb for d in ("lectures", "exercises", "solutions") for nb in (p.course / d).rglob("*.ipynb")
+                   if ".ipynb_checkpoints" not in nb.parts)
         return None
     report = workspace.sync(p.course, p.workspace, dry_run=dry_run)
     lines = report.lines()
