@@ -305,6 +305,14 @@ def _parser():
     return ap
 
 
+def _call(cmd, env) -> int:
+    """Run a child to its end (Windows has no exec); Ctrl+C stops JupyterLab, not with a traceback here."""
+    try:
+        return subprocess.call(cmd, env=env)
+    except KeyboardInterrupt:
+        return 130
+
+
 def main(argv=None) -> int:
     """Run the command line (see the module's docstring); returns the exit status."""
     args, extra = _parser().parse_known_args(argv)
@@ -314,7 +322,14 @@ def main(argv=None) -> int:
         for line in p.describe():
             print(line)
     if args.stage == "setup" and not args.dry_run:
-        setup(p)
+        try:
+            setup(p)
+        except subprocess.CalledProcessError as e:
+            # Mostly the network (the package index unreachable, a proxy): say so, and what to do.
+            sys.exit(f"\nThe set-up failed while running:\n  {' '.join(map(str, e.cmd))}\n"
+                     "Check that this computer reaches the package index (a proxy? PIP_INDEX_URL?), then run "
+                     "the same command again: it starts over where it failed. Your workspace work/ is not "
+                     "touched by the set-up.")
     if args.setup_only:
         return 0
     # Compare prefixes, not interpreters: a venv's python is a link to the Python that made it.
@@ -324,7 +339,7 @@ def main(argv=None) -> int:
         cmd = [str(p.python), "-m", "mcsensors.lab", "--stage=run", *(argv if argv is not None else sys.argv[1:])]
         env = dict(os.environ, PYTHONPATH=str(p.root / "lib"))
         if os.name == "nt":
-            return subprocess.call(cmd, env=env)
+            return _call(cmd, env)
         os.execve(cmd[0], cmd, env)
     prepare(p, dry_run=args.dry_run)
     if args.update_only:
@@ -338,7 +353,7 @@ def main(argv=None) -> int:
     print(f"Opening JupyterLab on {p.course if p.instructor else p.workspace} "
           "(open the URL printed below if no browser window appears; Ctrl+C stops it).", flush=True)
     if os.name == "nt":
-        return subprocess.call(cmd, env=env)
+        return _call(cmd, env)
     os.execve(cmd[0], cmd, env)   # JupyterLab gets the signals directly (Ctrl+C, a test's SIGTERM)
 
 
