@@ -45,7 +45,15 @@ def _edit_run_save(page, marker):
         select.click()
     except Exception:
         pass
-    page.locator(".jp-OutputArea-output", has_text=marker).first.wait_for(timeout=120_000)
+    out = page.locator(".jp-OutputArea-output", has_text=marker).first
+    try:
+        out.wait_for(timeout=40_000)
+    except Exception:
+        # A kernel that has just started sometimes drops the first request (as in test_widgets): run
+        # the cell again.
+        page.locator(".jp-NotebookPanel:visible .jp-Cell").first.locator(".jp-InputArea-editor").click()
+        page.keyboard.press("Shift+Enter")
+        out.wait_for(timeout=120_000)
     page.keyboard.press("Control+s")
     page.wait_for_function("() => !document.querySelector('.jp-NotebookPanel:not(.lm-mod-hidden) "
                            ".jp-mod-dirty, .lm-TabBar-tab.jp-mod-current.jp-mod-dirty')", timeout=30_000)
