@@ -131,3 +131,15 @@ def test_beidou_sky_renders(headless):
     assert w.image.value[:4] == b"\x89PNG" and w.state["isb"] is not None
     labels = [t.get_text() for t in w._artists["labels"] if t.get_visible()]
     assert "C60" in labels and "1" in labels
+
+
+def test_the_range_line_title_follows_the_clock_box():
+    """Issue 17: with the clock not estimated the panel no longer says "clock removed"."""
+    from mcsensors.widgets.gps import PseudorangeWidget
+
+    w = PseudorangeWidget()
+    title = lambda: w.figure().axes[1].get_title()  # noqa: E731
+    w.update(estimate_clock=True)
+    assert title().endswith("(clock removed)")
+    w.update(estimate_clock=False)
+    assert title().endswith("(clock not removed)")

@@ -96,6 +96,33 @@ def _iono_delay(el, vertical_m):
     return vertical_m * (1.0 + 16.0 * (0.53 - el / np.pi) ** 3)
 
 
+# Where a satellite's number may go around its dot (sky-plot units, about 1.4 px each).
+_LABEL_OFFSETS = np.array([(4, 4), (-10, 4), (4, -10), (-10, -10), (6, -3), (-13, -3), (-3, 6), (-3, -13)], float)
+
+
+def _label_positions(x, y, shown):
+    """A position for each satellite's number that keeps clear of the other dots and numbers.
+
+    Greedy: each shown number takes the candidate offset farthest from every dot and every number
+    already placed (numbers of neighbouring satellites overlapped with one fixed offset).
+    """
+    pts = np.c_[x, y]
+    placed = []
+    out = pts + _LABEL_OFFSETS[0]
+    for k in np.flatnonzero(shown):
+        cand = pts[k] + _LABEL_OFFSETS + np.array([3.0, 3.0])       # the text's middle, roughly
+        dots = pts[shown & (np.arange(len(pts)) != k)]
+        others = np.vstack([dots, *placed]) if (len(dots) or placed) else np.empty((0, 2))
+        best = 0
+        if len(others):
+            clear = np.min(np.linalg.norm(cand[:, None, :] - others[None, :, :], axis=2), axis=1)
+            # clear enough at 12 units: then prefer the first (upper right) candidates
+            best = int(np.argmax(np.minimum(clear, 12.0) - 0.01 * np.arange(len(cand))))
+        out[k] = pts[k] + _LABEL_OFFSETS[best]
+        placed.append(cand[best][None, :])
+    return [tuple(p) for p in out]
+
+
 class PseudorangeWidget:  # replaced below by a VBox subclass when ipywidgets is importable
     pass
 
@@ -117,8 +144,12 @@ def _build_class():
             self.receiver = gnss.geodetic_to_ecef(RECEIVER_LLH)
             self.iono_vertical_m = float(iono_vertical_m)
             self._render_enabled = render
-            style = {"description_width": "150px"}
-            lay = W.Layout(width="420px")
+            # Wide enough for the longest description ("pseudorange noise σ (m)") at JupyterLab's font.
+            style = {"description_width": "170px"}
+            lay = W.Layout(width="430px")
+            # Checkboxes sized to their text: ipywidgets' default width cuts long descriptions.
+            def box():
+                return {"indent": False, "layout": W.Layout(width="auto")}
             self.controls = {
                 "n_sats": W.IntSlider(value=n_sats, min=4, max=_N_MAX, description="satellites", style=style,
                                       layout=lay),
@@ -132,10 +163,11 @@ def _build_class():
                                                description="receiver clock δt_r (µs)", style=style, layout=lay),
                 "noise_m": W.FloatSlider(value=noise_m, min=0.0, max=30.0, step=0.5,
                                          description="pseudorange noise σ (m)", style=style, layout=lay),
-                "iono": W.Checkbox(value=iono, description="ionosphere delays the signals"),
-                "iono_model": W.Checkbox(value=iono_model, description="remove it with a model (half is left)"),
-                "estimate_clock": W.Checkbox(value=estimate_clock, description="estimate the receiver clock"),
-                "beidou": W.Checkbox(value=beidou, description="add BeiDou 北斗 (GEO, IGSO, MEO)"),
+                "iono": W.Checkbox(value=iono, description="ionosphere delays the signals", **box()),
+                "iono_model": W.Checkbox(value=iono_model, description="remove it with a model (half is left)",
+                                         **box()),
+                "estimate_clock": W.Checkbox(value=estimate_clock, description="estimate the receiver clock", **box()),
+                "beidou": W.Checkbox(value=beidou, description="add BeiDou 北斗 (GEO, IGSO, MEO)", **box()),
             }
             self.image = W.Image(format="png", layout=W.Layout(width="100%"))
             self.text = W.HTML()
@@ -143,9 +175,12 @@ def _build_class():
             self._suspended = False
             for c in self.controls.values():
                 c.observe(self._on_change, names="value")
-            left = W.VBox(list(self.controls.values())[:6])
-            right = W.VBox([*list(self.controls.values())[6:], self.text])
-            super().__init__([W.HBox([left, right]), self.image])
+            # The sliders keep their width (their values stay readable); the boxes and the text take the
+            # rest, and go under the sliders when the notebook is narrow (1280 px with the file browser).
+            left = W.VBox(list(self.controls.values())[:6], layout=W.Layout(flex="0 0 auto"))
+            right = W.VBox([*list(self.controls.values())[6:], self.text],
+                           layout=W.Layout(flex="1 1 300px", min_width="300px"))
+            super().__init__([W.HBox([left, right], layout=W.Layout(flex_flow="row wrap")), self.image])
             self.refresh()
 
         # -- the model --------------------------------------------------------------------------
@@ -218,7 +253,7 @@ def _build_class():
             e = st["error_enu"]
             clock = ("clock estimated: b̂ = {:.1f} m (true {:.1f} m)".format(st["clock_bias"], st["clock_bias_true"])
                      if st["values"]["estimate_clock"] else
-                     "clock NOT estimated (b = 0 assumed; true {:.1f} m)".format(st["clock_bias_true"]))
+                     "clock NOT estimated: b = 0 (true {:.1f} m)".format(st["clock_bias_true"]))
             d = st["dop"]
             if st.get("isb") is not None:
                 n_c = int((st["systems"][st["used"]] == "C").sum())
@@ -235,7 +270,9 @@ def _build_class():
         # -- the view ---------------------------------------------------------------------------
         def refresh(self):
             self.state = self.compute()
-            self.text.value = "<br>".join([f"<b>{self.state['fix_text']}</b>", self.state["error_text"],
+            # One fact a line (the fix, then the clock), so no line wraps in the narrow column.
+            fix = "<br>".join(f"<b>{part}</b>" for part in self.state["fix_text"].split("; "))
+            self.text.value = "<br>".join([fix, self.state["error_text"],
                                            self.state["dop_text"],
                                            f"<small>(computed in {self.state['compute_ms']:.1f} ms)</small>"])
             if self._render_enabled:
@@ -348,9 +385,10 @@ def _build_class():
             a["bdspts"].set_offsets(np.c_[x[used & bds], y[used & bds]])
             a["unused"].set_offsets(np.c_[x[~used & shown], y[~used & shown]])
             names = st.get("names", [str(k + 1) for k in range(n_all)])
+            where = _label_positions(x, y, used)
             for k, t in enumerate(a["labels"]):
                 if k < n_all:
-                    t.set_position((x[k] + 3, y[k] + 3))
+                    t.set_position(where[k])
                     t.set_text(names[k])
                 t.set_visible(bool(k < n_all and used[k]))
             if bool(bds.any()) != a["sky_with_bds"]:
@@ -363,6 +401,9 @@ def _build_class():
             for ln in a["lines"]:
                 ln.set_data([], [])
             ax2 = a["ax2"]
+            # The title says what the lines are in this state: the clock is removed only when estimated.
+            ax2.set_title("range lines near the receiver (clock removed)" if st["values"]["estimate_clock"]
+                          else "range lines near the receiver (clock not removed)", fontsize=10)
             if st["fix"] is None:
                 a["msg"].set_text(st["message"])
                 a["fixpt"].set_data([], [])
