@@ -25,14 +25,14 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 # what students get, as it is
-COPY = ["lectures", "exercises", "data", "jupyter-config", "pyproject.toml", "requirements.lock",
-        "environment.yml", "LICENSE", ".gitignore"]
+COPY = ["lectures", "exercises", "data", "jupyter-config", "lab.py", "pyproject.toml", "requirements.lock",
+        "requirements-test.lock", "environment.yml", "LICENSE", ".gitignore"]
 # the instructors' tooling: grading, the sandbox, the synthetic class, the hidden checks' engine
 INSTRUCTOR_MODULES = {"course.py", "sandbox.py", "classgen.py", "verdicts.py", "codeflags.py"}
 # the library's own tests (and the notebooks' hygiene and execution); not the grading tests
-TESTS = ["tests/__init__.py", "tests/conftest.py", "tests/test_data.py", "tests/test_environment.py",
+TESTS = ["tests/__init__.py", "tests/conftest.py", "tests/test_data.py", "tests/test_environment.py", "tests/test_lab.py",
          "tests/lib", "tests/notebooks"]
-INSTRUCTOR_TESTS = {"test_course.py"}
+INSTRUCTOR_TESTS = {"test_course.py", "test_verdicts.py"}
 _IGNORE = shutil.ignore_patterns("__pycache__", "*.pyc", ".ipynb_checkpoints", "*.egg-info", ".pytest_cache")
 
 NBGRADER_CONFIG = '''"""nbgrader settings of the students' edition: Validate runs the visible tests of exercises/."""
