@@ -182,6 +182,18 @@ class Checker:
         ask = {"kind": "call", "name": name, "args": grading.encode(list(args)), "kwargs": grading.encode(kwargs)}
         return self._next(ask, None if ref is None else (lambda: ref(*args, **kwargs)))
 
+    def raises(self, name: str, *args, exc: str = "ValueError", **kwargs) -> bool:
+        """Whether the student's ``name(*args, **kwargs)`` raised ``exc`` (or a subclass of a built-in
+        ``exc``, by name); True before the notebook ran."""
+        try:
+            self.call(name, *args, **kwargs)
+        except AssertionError as e:
+            if not self.judging:
+                raise
+            raised = str(e).partition(" raised ")[2].split(":", 1)[0].strip()
+            return raised == exc or _is_subclass(raised, exc)
+        return not self.judging
+
     def value(self, name: str, ref=None):
         """The student's variable ``name`` at the end of the test cell."""
         return self._next({"kind": "value", "name": name}, ref)
@@ -201,6 +213,13 @@ class Checker:
     def require(self, ok, message: str) -> None:
         if self.judging and not ok:
             raise AssertionError(message)
+
+
+def _is_subclass(raised: str, exc: str) -> bool:
+    import builtins
+
+    a, b = getattr(builtins, raised, None), getattr(builtins, exc, None)
+    return isinstance(a, type) and isinstance(b, type) and issubclass(a, b)
 
 
 def _no_object(name, got):

@@ -27,14 +27,6 @@ def make_flight(rng):
     return tr.t, log.d, tr.theta, tr.phi, tr.height
 
 
-def _raised_value_error(c, name, *args):
-    """Ask for ``name(*args)``; True if it raised a ValueError (only meaningful when judging)."""
-    try:
-        c.call(name, *args)
-    except AssertionError as e:
-        return str(e).startswith(f"{name}(...) raised ValueError:")
-    return False
-
 
 @check("04-t1-tests")
 def t1(c):
@@ -48,7 +40,7 @@ def t1(c):
     c.close("distance_from_echo(echo_time, temp_c)", got_d, ultrasonic.distance_from_echo(dt, T), rtol=1e-9)
     c.close("distance_from_echo(echo_time) at 20 °C", got_20, ultrasonic.distance_from_echo(dt), rtol=1e-9)
     for bad in (0.0, -1e-3, np.nan):
-        ok = _raised_value_error(c, "distance_from_echo", np.array([1e-3, bad]))
+        ok = c.raises("distance_from_echo", np.array([1e-3, bad]))
         c.require(ok, f"distance_from_echo should raise ValueError for an echo time of {bad}")
 
 

@@ -31,14 +31,6 @@ def make_flight(rng):
     return t, m.d_baro, h_ref, m.bias
 
 
-def _raised_value_error(c, name, *args):
-    """Ask for ``name(*args)``; True if it raised a ValueError (only meaningful when judging)."""
-    try:
-        c.call(name, *args)
-    except AssertionError as e:
-        return str(e).startswith(f"{name}(...) raised ValueError:")
-    return False
-
 
 @check("05-t1-tests")
 def t1(c):
@@ -50,7 +42,7 @@ def t1(c):
     c.close("altitude_from_pressure(p, p0)", got, barometer.altitude_from_pressure(p, p0=p0), atol=1e-6, rtol=1e-9)
     c.close("altitude_from_pressure(p)", got0, barometer.altitude_from_pressure(p), atol=1e-6, rtol=1e-9)
     for bad in (0.0, -100.0):
-        ok = _raised_value_error(c, "altitude_from_pressure", np.array([101325.0, bad]))
+        ok = c.raises("altitude_from_pressure", np.array([101325.0, bad]))
         c.require(ok, f"altitude_from_pressure should raise ValueError for a pressure of {bad} Pa")
 
 

@@ -27,14 +27,6 @@ def make_scene(rng):
     return rho, theta, phi, h
 
 
-def _raised_value_error(c, name, *args):
-    """Ask for ``name(*args)``; True if it raised a ValueError (only meaningful when judging)."""
-    try:
-        c.call(name, *args)
-    except AssertionError as e:
-        return str(e).startswith(f"{name}(...) raised ValueError:")
-    return False
-
 
 def _float(c, got):
     """``float(got)``, as the old test took it (a one-element array is a number too)."""
@@ -52,7 +44,7 @@ def t1(c):
         want = laser.height_from_scan(s.rho, ang, th, ph, max_tilt=np.pi / 2 - 1e-6)
         c.close("height_from_scan(rho, angles, theta, phi)", got, want, rtol=1e-9)
     for args in (([], []), (np.ones(4), np.zeros(3))):
-        ok = _raised_value_error(c, "height_from_scan", *args, 0.0, 0.0)
+        ok = c.raises("height_from_scan", *args, 0.0, 0.0)
         c.require(ok, f"height_from_scan should raise ValueError for rho of length {len(args[0])} "
                       f"and angles of length {len(args[1])}")
 

@@ -32,12 +32,7 @@ def sessions(c):
 
 def _raises_value_error(c, what, message, name, *args, **kwargs):
     """Ask for ``name(*args, **kwargs)``, which must raise ValueError."""
-    try:
-        c.call(name, *args, **kwargs)
-    except AssertionError as e:   # the kernel reported an exception
-        c.require("raised ValueError" in str(e), f"{what}: {message} (got: {e})")
-    else:
-        c.require(False, message)
+    c.require(c.raises(name, *args, **kwargs), f"{what}: {message}")
 
 
 @check("09-t1-tests-fit")

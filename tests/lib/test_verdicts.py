@@ -157,3 +157,15 @@ def test_forbidden_opencv_functions_raise_in_the_grading_kernel():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert "cv2.projectPoints is not available while grading" in out.stdout, out.stderr
     assert verdicts.kernel_startup(None) == ""
+
+
+def test_a_check_can_ask_for_an_error():
+    def check(c):
+        c.require(c.raises("f", -1.0), "f(-1) should raise ValueError")
+
+    plan = verdicts.Plan("x", "s", {"t1": check}, b"k" * 20, {}, {"t1": [{"kind": "call", "name": "f"}]}, {})
+    report = lambda err: {"t1": [[{"error": err} if err else {"ok": 1.0}]]}  # noqa: E731
+    assert verdicts.judge(plan, report("ValueError: negative")) == {"t1": None}
+    assert verdicts.judge(plan, report("UnicodeError: a subclass of ValueError")) == {"t1": None}
+    assert "should raise" in verdicts.judge(plan, report("TypeError: nope"))["t1"]
+    assert "should raise" in verdicts.judge(plan, report(None))["t1"]
