@@ -125,25 +125,21 @@ def test_every_lecture_has_a_chinese_summary(path):
 
 
 # Terms of the Chinese paragraphs that a student may need to look up; each must be in the glossary.
-TERMS = """比力 质量块 误差模型 测量模型 自动校正 一般校正 安装误差 比例因子 零偏 漂移 高斯白噪声 随机游走
+TERMS = [t.replace("_", " ") for t in """比力 质量块 误差模型 测量模型 自动校正 一般校正 安装误差 比例因子 零偏 漂移 高斯白噪声 随机游走
 雅可比矩阵 可观测 三角模型 克拉美-罗界 蒙特卡罗 六面校准 静止区间 阿伦方差 杆臂 饱和 俯仰角 滚转角 偏航角
-科里奥利力 四元数 龙格–库塔 角度随机游走 零偏不稳定性 角速率随机游走 驱动轴 检测轴 g 敏感度 磁阻效应 洛伦兹力
+科里奥利力 四元数 龙格–库塔 角度随机游走 零偏不稳定性 角速率随机游走 驱动轴 检测轴 g_敏感度 磁阻效应 洛伦兹力
 硬铁 软铁 椭球拟合 覆盖度 拟合度 世界地磁模型 磁航向 真航向 磁偏角 倾斜补偿 杂散回波 波束锥角 盲区 有效性滤波
 国际标准大气 静压 动压 下洗 卡尔曼滤波 在线校正 因果 飞行时间 激光扫描测距雷达 扫描平面 点云 一致性 分裂–合并
 总体最小二乘 视场 通道 伪距 钟差 高斯–牛顿法 精度因子 截止高度角 电离层 对流层 广播星历 精密星历 单点定位 差分GPS
 基准站 流动站 伪距改正数 多径 载波相位 整周模糊度 双差 系统间偏差 北斗 针孔模型 中心摄影 透视投影 焦距 归一化焦距
 像元尺寸 主点 内参 外参 内参矩阵 径向畸变 切向畸变 单应矩阵 张正友标定法 重投影误差 棋盘格 标定板 亚像素 机器视觉
 地球表面惯性坐标系 摄像机坐标系 图像坐标系 机体坐标系 当地东北天坐标系 代价函数 残差 均方根 最小二乘 温度补偿 预热
-加热器 外部参数标定""".split()
+加热器 外部参数标定 历元 簇长 Hamilton_乘积 奇异值分解 右奇异向量 归一化_DLT""".split()]
 
 
-def _chinese_text(paths):
-    text = []
-    for p in paths:
-        for c in nbformat.read(p, as_version=4).cells:
-            if c.cell_type == "markdown":
-                text.extend(m.group(0) for m in CJK_RUN.finditer(c.source))
-    return "\n".join(text)
+def _markdown(paths):
+    return "\n".join(c.source for p in paths for c in nbformat.read(p, as_version=4).cells
+                     if c.cell_type == "markdown")
 
 
 def test_the_glossary_covers_the_terms_of_the_chinese_text():
@@ -151,8 +147,9 @@ def test_the_glossary_covers_the_terms_of_the_chinese_text():
     glossary = next(c.source for c in nb.cells if "## 术语表" in c.source)
     rows = "\n".join(line.split("|")[1] for line in glossary.splitlines() if line.startswith("| ")
                      and line.count("|") >= 4)
-    used = _chinese_text([*LECTURES, *ASSIGNMENTS])
-    assert sum(term.replace(" ", "") in used.replace(" ", "") for term in TERMS) > len(TERMS) // 2
-    missing = [t for t in TERMS if t.replace(" ", "") in used.replace(" ", "") and t not in rows]
+    squeeze = lambda s: re.sub(r"\s+", "", s)  # noqa: E731
+    used, rows = squeeze(_markdown([*LECTURES, *ASSIGNMENTS])), squeeze(rows)
+    assert sum(squeeze(t) in used for t in TERMS) > len(TERMS) // 2, "the term list is out of date"
+    missing = [t for t in TERMS if squeeze(t) in used and squeeze(t) not in rows]
     assert not missing, f"terms of the Chinese text missing from the glossary in lecture 00: {missing}"
     assert "地球表面惯性坐标系" in rows, "use the slides' term for the earth frame"
