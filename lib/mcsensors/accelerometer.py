@@ -90,7 +90,10 @@ def calibrate(samples, g: float = G, model: str = "diagonal", x0=None, *,
     """Calibrate an accelerometer from static readings in many orientations.
 
     Levenberg–Marquardt on ``Σ_k (‖h_a(Θ_a, a'_{m,k})‖ − g)²`` with an analytic
-    Jacobian (``scipy.optimize.least_squares``).
+    Jacobian: the library's own :func:`mcsensors.optimize.levenberg_marquardt`
+    (Marquardt's ``diag(JᵀJ)`` damping), through :func:`mcsensors.triaxial.fit_norm`,
+    whose ``solver="minpack"`` runs ``scipy.optimize.least_squares(method="lm")``
+    instead and reaches the same minimum.
 
     Parameters
     ----------

@@ -184,9 +184,11 @@ def temperature_height_error(height, temp_c, *, ground_altitude=0.0, t0=T0):
     Between two levels the hypsometric equation gives ``Δh = (R T̄ / g) ln(p_1/p_2)``
     with the mean temperature ``T̄`` of the column: in warm air the pressure falls
     more slowly with height. The barometer converts the pressure difference with
-    the *standard* temperature, so in air ``ΔT`` warmer it reads about
-    ``height · (T_ISA / T_actual − 1)`` (too low). Computed exactly for a column
-    with the standard lapse rate starting at ``temp_c`` on the ground.
+    the *standard* temperature, so in warmer air it reads about
+    ``height · T_ISA / T_actual``: its error (reading minus truth, what this
+    returns) is about ``height · (T_ISA / T_actual − 1)``, negative (too low) on
+    a warm day and positive on a cold one. Computed exactly for a column with
+    the standard lapse rate starting at ``temp_c`` on the ground.
 
     Parameters
     ----------
