@@ -120,3 +120,22 @@ def test_the_slides_euler_angle_psi_is_the_quaternion_prediction():
     level = slides_vector(0.0, 0.0)
     np.testing.assert_allclose(level, -accelerometer.specific_force(np.eye(3), g=g), atol=1e-12)
     assert r"\dot\theta = \omega_y\cos\phi - \omega_z\sin\phi" in cell("02_gyroscope", "gyr-principle-cal")
+
+
+def test_a_common_range_delay_goes_into_the_clock_and_a_low_elevation_one_pushes_the_fix_up():
+    from mcsensors import gnss
+
+    rx = gnss.geodetic_to_ecef([0.7, 2.4, 50.0])
+    sats = gnss.random_constellation(rx, 9, rng=np.random.default_rng(7), elevation_mask_deg=15.0)
+    _, el = gnss.azimuth_elevation(rx, sats)
+
+    def up_and_clock(delay):
+        fix = gnss.solve_position(sats, gnss.pseudorange(sats, rx, 100.0, tropo=delay))
+        return gnss.ecef_to_enu(fix.position, rx)[2], fix.clock_bias - 100.0
+
+    up, clock = up_and_clock(np.full(len(sats), 10.0))
+    assert abs(up) < 1e-3 and clock == pytest.approx(10.0, abs=1e-3)     # common: all in the clock
+    up, clock = up_and_clock(2.3 / np.sin(el))                           # grows at low elevation
+    assert up > 1.0 and clock > 2.3                                      # the fix sits higher
+    text = cell("07_gps", "gps-accuracy-notes")
+    assert "estimated clock bias takes it" in text and "that is, up" not in text
