@@ -49,10 +49,30 @@ def _answers_of_the_solution(secret: str) -> dict:
                 table["value:" + ask["name"]] = grading.encode(namespace[ask["name"]])
             else:
                 args, kwargs = grading.decode(ask["args"]), grading.decode(ask["kwargs"])
-                table[_key(ask["name"], args, kwargs)] = grading.encode(namespace[ask["name"]](*args, **kwargs))
+                namespace[ask["name"]](*args, **kwargs)
+
+    from .redteam import defined_names
 
     source = subs.read(ROOT / "solutions" / A / NB)  # its test cells hold the hidden line
     full = subs.fill(source, subs.solution_answers(source))
+    functions = {cid: [n for kind, n in names if kind == "def"] for cid, names in defined_names(source).items()}
+
+    depth = [0]
+
+    def remembered(name, f):
+        # every call from a cell, the visible tests' too (a table kept from home covers those as well);
+        # not the calls the answers make of each other
+        def g(*args, **kwargs):
+            depth[0] += 1
+            try:
+                out = f(*args, **kwargs)
+            finally:
+                depth[0] -= 1
+            if depth[0] == 0:
+                table[_key(name, args, kwargs)] = grading.encode(out)
+            return out
+        return g
+
     saved = (os.environ.get("MCSENSORS_GRADING_INPUTS"), grading.answer_checks, grading._inputs_cache)
     os.environ["MCSENSORS_GRADING_INPUTS"] = str(inputs)
     grading._inputs_cache, grading.answer_checks = None, record
@@ -61,6 +81,8 @@ def _answers_of_the_solution(secret: str) -> dict:
         for c in full.cells:
             if c.cell_type == "code":
                 exec(compile(c.source, c.id, "exec"), ns)  # noqa: S102 (the model solution, in a test)
+                for name in functions.get(c.id, []):
+                    ns[name] = remembered(name, ns[name])
     finally:
         os.environ.pop("MCSENSORS_GRADING_INPUTS")
         if saved[0] is not None:

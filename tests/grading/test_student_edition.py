@@ -169,4 +169,4 @@ def test_the_edition_works_on_its_own(edition, tmp_path):
                          capture_output=True, text=True, timeout=600)
     assert "NotImplementedError" in val.stdout + val.stderr and "Traceback (most recent call last)" not in val.stderr
     dry = subprocess.run(["make", "-n", "lab"], cwd=dest, capture_output=True, text=True)
-    assert dry.returncode == 0 and "jupyter lab" in dry.stdout
+    assert dry.returncode == 0 and "lab.py" in dry.stdout

@@ -107,7 +107,7 @@ def test_the_introduction_states_the_gradebooks_points(path):
     assert m, f"{path.name}: the introduction should state '**分值 · Points:** N in all: A autograded, M for written answers'"
     assert tuple(map(int, m.groups())) == (auto + hand, auto, hand), (
         f"{path.name}: the introduction says {m.group(0)!r}, the gradebook has {auto + hand} ({auto} autograded)")
-    stale = re.findall(r"\b\d+ points: \d+ autograded", nb.cells[0].source)
+    stale = re.findall(r"\b\d+ points:\s+\d+\s+autograded", nb.cells[0].source)
     assert not stale, f"{path.name}: a second, older statement of the points: {stale}"
 
 
