@@ -14,7 +14,7 @@ PYTEST_ARGS ?=
 export PATH := $(CURDIR)/$(BIN):$(PATH)
 
 .DEFAULT_GOAL := help
-.PHONY: help lab test setup lock exercises secret autograde feedback dryrun clean student-edition
+.PHONY: help lab test setup lock exercises secret autograde feedback dryrun clean student-edition figures
 
 help:
 	@echo "make lab        set up .venv (first time only) and open JupyterLab on lectures/"
@@ -27,6 +27,8 @@ help:
 	@echo "make feedback   instructors: HTML feedback (hidden tests removed), grades CSV, per-task summary"
 	@echo "make dryrun     instructors: grade a generated class of STUDENTS (40) per assignment"
 	@echo "                (SERIAL=1 grades it a second time with one worker and compares)"
+	@echo "make figures    instructors: every lecture figure as PNG and SVG in an HTML gallery"
+	@echo "                (OUTDIR=build/figures; ONLY=\"04 05\" for some lectures)"
 	@echo "make student-edition DEST=<dir>   instructors: build or update the students' edition (a git repo)"
 	@echo "make lock       refresh requirements.lock after editing pyproject.toml"
 	@echo "make clean      remove .venv, caches and grading output"
@@ -92,6 +94,12 @@ feedback: $(STAMP)
 
 dryrun: $(STAMP)
 	$(BIN)/python -m mcsensors.course dryrun --students $(STUDENTS) $(if $(JOBS),--jobs=$(JOBS)) $(if $(SERIAL),--serial)
+
+# Every lecture figure, PNG and SVG, with its cell and caption in OUTDIR/index.html (git-ignored).
+OUTDIR ?= build/figures
+ONLY ?=
+figures: $(STAMP)
+	$(BIN)/python tools/figures.py "$(OUTDIR)" $(if $(ONLY),--only $(ONLY))
 
 # The students' edition: a git repository of its own without solutions, hidden checks or grading
 # tools (tools/student_edition.py). Re-running it on the same DEST adds one commit students `git pull`.
