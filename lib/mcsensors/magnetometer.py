@@ -706,7 +706,8 @@ def _quality(cal, n, calibrated, *, min_samples, min_coverage, max_fitness, fiel
     limit = 0.05 * cal.radius if max_fitness is None else float(max_fitness)
     if not cal.fitness <= limit:
         reasons.append(f"fitness {cal.fitness:.4g} above the threshold {limit:.4g} (RMS norm residual in "
-                       "sensor units): moving iron or currents nearby, or the sensor was disturbed")
+                       "sensor units): a model too simple for the data (a sphere where there is soft iron; try "
+                       "model='ellipsoid'), moving iron or currents nearby, or a disturbed sensor")
     if field_range is not None:
         lo, hi = field_range
         if not lo <= cal.radius <= hi:
