@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["STYLE", "use_style", "allan_band", "time_colorbar", "legend_outside", "legend_overlaps"]
+__all__ = ["STYLE", "use_style", "allan_band", "time_colorbar", "legend_outside", "legend_overlaps", "param_label"]
 
 #: The course's Matplotlib settings: what each lecture's rcParams block used to set, with smaller
 #: titles and legend text so that panels of multi-panel figures keep their titles apart.
@@ -299,3 +299,43 @@ def legend_overlaps(ax, legend=None, *, tolerance=0):
             if hits > tolerance:
                 return True
     return False
+
+
+_GREEK = {"alpha": r"\alpha", "dpsi": r"\Delta\psi", "dtheta": r"\Delta\theta", "dphi": r"\Delta\phi",
+          "phi": r"\varphi", "theta": r"\theta", "psi": r"\psi", "sigma": r"\sigma"}
+
+
+def param_label(name, bias_unit="m/s²", *, unit=True, sep=" "):
+    """A calibration parameter's name as a figure label: ``"alpha_yz"`` → ``"$\\alpha_{yz}$ (rad)"``.
+
+    Parameters
+    ----------
+    name : str
+        A name of :func:`mcsensors.triaxial.param_names`: ``dpsi, dtheta, dphi`` and ``alpha_..``
+        (angles, rad), ``s_.`` (scale factors, dimensionless), ``b_.`` (offsets, in ``bias_unit``).
+    bias_unit : str
+        The offsets' unit (the sensor's: m/s², rad/s, counts, …).
+    unit : bool
+        Append the unit in brackets.
+    sep : str
+        Between the symbol and its unit (``"\\n"`` for tick labels).
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> from mcsensors.plotting import param_label
+    >>> print(param_label("alpha_yz"), param_label("s_x"), param_label("b_z", "rad/s"), param_label("dpsi", unit=False))
+    $\\alpha_{yz}$ (rad) $s_{x}$ (–) $b_{z}$ (rad/s) $\\Delta\\psi$
+    """
+    base, _, sub = str(name).partition("_")
+    if base not in _GREEK and base not in ("s", "b"):
+        raise ValueError(f"unknown parameter name {name!r}: use the names of mcsensors.triaxial.param_names "
+                         "(dpsi, alpha_yz, s_x, b_x, ...)")
+    symbol = _GREEK.get(base, base) + (f"_{{{sub}}}" if sub else "")
+    if not unit:
+        return f"${symbol}$"
+    u = {"s": "–", "b": bias_unit}.get(base, "rad")
+    return f"${symbol}${sep}({u})"

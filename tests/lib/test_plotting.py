@@ -1,5 +1,7 @@
 """The course's plotting helpers: style, Allan bands, colour bars, legends that leave the data free."""
 
+import re
+
 import matplotlib
 
 matplotlib.use("Agg")
@@ -90,3 +92,14 @@ def test_time_colorbar_exists_with_its_label_and_range(fig_ax):
     assert cb2.mappable.cmap.name == "plasma" and cb2.mappable.norm.vmax == 12
     with pytest.raises(ValueError, match="pair"):
         plotting.time_colorbar(("plasma", 1, 2), ax)
+
+
+def test_param_label_gives_symbols_with_units():
+    from mcsensors import triaxial
+
+    labels = [plotting.param_label(n, "rad/s") for n in triaxial.param_names("triangular")]
+    assert labels[0] == r"$\alpha_{yz}$ (rad)" and labels[3] == "$s_{x}$ (–)" and labels[-1] == "$b_{z}$ (rad/s)"
+    assert plotting.param_label("dtheta", sep="\n") == "$\\Delta\\theta$\n(rad)"
+    assert not any(re.search(r"alpha_[xyz]|^[sb]_", lab) for lab in labels)   # no raw names left
+    with pytest.raises(ValueError, match="param_names"):
+        plotting.param_label("gain_x")
