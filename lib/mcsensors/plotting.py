@@ -206,12 +206,26 @@ def legend_outside(ax, where="right", **kw):
     False
     >>> plt.close(fig)
     """
-    places = {"right": dict(loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0),
-              "below": dict(loc="upper center", bbox_to_anchor=(0.5, -0.18), borderaxespad=0.0),
-              "above": dict(loc="lower center", bbox_to_anchor=(0.5, 1.08), borderaxespad=0.0)}
+    import matplotlib.transforms as mtransforms
+
+    places = {"right": ("upper left", (1.0, 1.0)), "below": ("upper center", (0.5, 0.0)),
+              "above": ("lower center", (0.5, 1.0))}
     if where not in places:
         raise ValueError(f"where={where!r}: use 'right', 'below' or 'above'")
-    opts = places[where]
+    loc, anchor = places[where]
+    # Clear of the tick labels, axis labels and title of the axes and of their twins: measured now, in
+    # inches, so that the gap stays right when tight_layout later resizes the axes.
+    fig = ax.figure
+    renderer = fig.canvas.get_renderer()
+    box = ax.get_window_extent(renderer)
+    twins = [a for a in fig.axes if a is ax or (a.get_position().bounds == ax.get_position().bounds
+                                                 and a.get_label() != "<colorbar>")]
+    tight = mtransforms.Bbox.union([a.get_tightbbox(renderer) for a in twins])
+    pad = 4 / 72 * fig.dpi                                         # 4 points
+    dx, dy = {"right": (tight.x1 - box.x1 + pad, 0.0), "below": (0.0, tight.y0 - box.y0 - pad),
+              "above": (0.0, tight.y1 - box.y1 + pad)}[where]
+    shift = mtransforms.ScaledTranslation(dx / fig.dpi, dy / fig.dpi, fig.dpi_scale_trans)
+    opts = dict(loc=loc, bbox_to_anchor=anchor, bbox_transform=ax.transAxes + shift, borderaxespad=0.0)
     if where != "right":
         opts["ncol"] = kw.pop("ncol", 3)
     return ax.legend(**{**opts, **kw})

@@ -103,3 +103,20 @@ def test_param_label_gives_symbols_with_units():
     assert not any(re.search(r"alpha_[xyz]|^[sb]_", lab) for lab in labels)   # no raw names left
     with pytest.raises(ValueError, match="param_names"):
         plotting.param_label("gain_x")
+
+
+def test_legend_outside_clears_axis_labels_and_a_twin_axis(fig_ax):
+    fig, ax = fig_ax
+    ax.plot([0, 1], [0, 1], label="left")
+    ax.set(xlabel="time (s)", title="a title")
+    twin = ax.twinx()
+    twin.plot([0, 1], [1, 0], "r", label="right")
+    twin.set_ylabel("altitude (m)")
+    handles = ax.get_lines() + twin.get_lines()
+    for where, label in (("below", ax.xaxis.label), ("above", ax.title), ("right", twin.yaxis.label)):
+        leg = plotting.legend_outside(ax, where, handles=handles)
+        fig.tight_layout()
+        fig.canvas.draw()
+        r = fig.canvas.get_renderer()
+        assert not leg.get_window_extent(r).overlaps(label.get_window_extent(r)), where
+        leg.remove()
