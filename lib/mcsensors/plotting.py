@@ -215,12 +215,20 @@ def legend_outside(ax, where="right", **kw):
     loc, anchor = places[where]
     # Clear of the tick labels, axis labels and title of the axes and of their twins: measured now, in
     # inches, so that the gap stays right when tight_layout later resizes the axes.
+    if ax.get_legend() is not None:
+        ax.get_legend().remove()
     fig = ax.figure
     renderer = fig.canvas.get_renderer()
     box = ax.get_window_extent(renderer)
     twins = [a for a in fig.axes if a is ax or (a.get_position().bounds == ax.get_position().bounds
                                                  and a.get_label() != "<colorbar>")]
-    tight = mtransforms.Bbox.union([a.get_tightbbox(renderer) for a in twins])
+    # only what sits on that side: the y axes (right), the x axes (below), x axes and titles (above)
+    parts = [a.yaxis if where == "right" else a.xaxis for a in twins]
+    extents = [p.get_tightbbox(renderer) for p in parts]
+    if where == "above":
+        extents += [t.get_window_extent(renderer) for a in twins for t in (a.title, a._left_title, a._right_title)
+                    if t.get_text()]
+    tight = mtransforms.Bbox.union([box] + [e for e in extents if e is not None])
     pad = 4 / 72 * fig.dpi                                         # 4 points
     dx, dy = {"right": (tight.x1 - box.x1 + pad, 0.0), "below": (0.0, tight.y0 - box.y0 - pad),
               "above": (0.0, tight.y1 - box.y1 + pad)}[where]
