@@ -37,6 +37,7 @@ class Figure:
     index: int            # the figure's number within the cell, from 1
     png: str              # paths relative to OUTDIR
     svg: str | None
+    width: int | None = None   # display width (px): the PNG has twice as many pixels
     titles: list[str] = field(default_factory=list)
 
 
@@ -52,7 +53,7 @@ class Lecture:
 def _figure_titles(source: str) -> list[str]:
     """The literal strings of ``title=``, ``set_title(`` and ``suptitle(`` in a cell's code."""
     found = re.findall(r"""(?:set_title|suptitle|title\s*=)\s*\(?\s*f?(["'])(.+?)\1""", source)
-    return [t for _, t in found]
+    return [t.replace("\\n", " / ") for _, t in found]
 
 
 def _markdown(text: str) -> str:
@@ -120,7 +121,8 @@ def render(path: Path, outdir: Path, timeout: int = 300) -> Lecture:
             svg = o.data.get("image/svg+xml")
             if svg:
                 (folder / f"{stem}.svg").write_text(svg if isinstance(svg, str) else "".join(svg))
-            figures.append(Figure(k, j, f"{path.stem}/{stem}.png", f"{path.stem}/{stem}.svg" if svg else None))
+            width = o.get("metadata", {}).get("image/png", {}).get("width")
+            figures.append(Figure(k, j, f"{path.stem}/{stem}.png", f"{path.stem}/{stem}.svg" if svg else None, width))
         lecture.cells[k] = {"source": c.source, "caption": caption, "figures": figures,
                             "titles": _figure_titles(c.source), "id": c.get("id", "")}
     return lecture
@@ -148,24 +150,25 @@ def write_html(lectures: list[Lecture], outdir: Path) -> Path:
              f"lectures, rendered {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}. "
              "Each figure: PNG (2× resolution) and SVG for slides, the cell that draws it, "
              "and the markdown cell after it.</p><nav>"]
-    parts += [f"<a href='#{lec.name}'>{html.escape(lec.name)}</a>" for lec in lectures]
+    parts += [f"<a href='#lec-{lec.name}'>{html.escape(lec.name)}</a>" for lec in lectures]
     parts.append("</nav>")
     for lec in lectures:
-        parts.append(f"<h2 id='{lec.name}'>{html.escape(lec.name)}: {html.escape(lec.title)}</h2>")
+        parts.append(f"<h2 id='lec-{lec.name}'>{html.escape(lec.name)}: {html.escape(lec.title)}</h2>")
         parts.append(f"<p class='meta'>executed in {lec.seconds:.1f} s, "
                      f"{sum(len(c['figures']) for c in lec.cells.values())} figures</p>")
         parts += [f"<p class='error'>{html.escape(e)}</p>" for e in lec.errors]
         for k, cell in sorted(lec.cells.items()):
             for f in cell["figures"]:
-                anchor = f"{lec.name}-{k}-{f.index}"
+                anchor = f"fig-{lec.name}-{k}-{f.index}"
                 links = f"<a href='{f.png}'>PNG</a>" + (f" · <a href='{f.svg}'>SVG</a>" if f.svg else "")
                 titles = "; ".join(cell["titles"])
+                size = f" width='{f.width}'" if f.width else ""
                 parts.append(
                     f"<div class='fig' id='{anchor}'><div class='meta'><b>{html.escape(lec.name)} In[{k}]</b>"
                     f"{f' figure {f.index}' if len(cell['figures']) > 1 else ''} "
                     f"(cell id <code>{html.escape(cell['id'])}</code>) · {links}"
                     f"{' · ' + html.escape(titles) if titles else ''}</div>"
-                    f"<img src='{f.png}' alt='{html.escape(lec.name)} In[{k}]' loading='lazy'>"
+                    f"<img src='{f.png}'{size} alt='{html.escape(lec.name)} In[{k}]' loading='lazy'>"
                     + (f"<div class='caption'>{_markdown(cell['caption'])}</div>" if cell["caption"] else "")
                     + f"<details><summary>code of In[{k}]</summary><pre>{html.escape(cell['source'])}</pre>"
                     "</details></div>")
