@@ -3,6 +3,8 @@
 Each check asks the student's kernel for answers on inputs drawn from the course secret and
 compares them, here in the grader's process, with the reference library.
 
+Task 7 reads named values computed on the real TLSE hour with the library's multi-GNSS fix.
+
 Tasks 5 and 6 take the notebook's ``EpochData`` objects (``ep[s]``), which cannot travel as plain
 data: their test cells' hidden parts define two small adapters before ``grading.answer_checks``,
 ``_spp_of(station, iono, tropo)`` = ``spp(ep[station], iono=iono, tropo=tropo)`` and
@@ -20,12 +22,17 @@ from mcsensors.verdicts import check
 SEEDS = ("sky",)
 # what the answers must compute themselves: stubbed in the grading kernel's copy of the library.
 # Besides the solvers the tasks ask for, the private helpers that compute a task's answer:
-# _gn_single (the fix of solve_position: tasks 1, 4), _gn_step / _gn_batch / _solve_epochs (the
-# batch Gauss-Newton and the SPP/DGPS epochs: tasks 1, 4, 5, 6) and _dop_from_unit (the DOP: tasks 2,
-# 3). None of them is used by the set-up cell, the visible tests or the allowed building blocks.
-FORBIDDEN = {"gnss": ("solve_position", "dop", "single_point_positions", "dgps_positions",
-                      "pseudorange_corrections", "_gn_single", "_gn_step", "_gn_batch", "_solve_epochs",
-                      "_dop_from_unit")}
+# _gn_single (the fix of solve_position: tasks 1, 4) and the DGPS of task 6. None of them is used by
+# the set-up cell, the visible tests or the allowed building blocks.
+FORBIDDEN = {"gnss": ("solve_position", "dop", "dgps_positions", "pseudorange_corrections", "_gn_single")}
+# Task 7 uses gnss.single_point_positions as a tool, so it stays in the grading kernel's library with
+# what it runs (_solve_epochs, the batch Gauss-Newton _gn_batch / _gn_step, the DOP _dop_from_unit);
+# they are switched off by name while the answers of tasks 1-6, which must not use them, are evaluated
+# (weaker than their removal: a reference saved beforehand gets through, and the flags show such code;
+# tasks 1-4 draw their inputs from the secret, so only tasks 5-6, on the fixed GEONET hour, are exposed).
+_SPP = [("gnss", "single_point_positions"), ("gnss", "_solve_epochs"), ("gnss", "_gn_batch"),
+        ("gnss", "_gn_step"), ("gnss", "_dop_from_unit")]
+BLOCK_WHILE_CHECKING = {f"07-t{k}-tests": _SPP for k in range(1, 7)}
 
 STATIONS = ("0759", "3040")
 
@@ -150,3 +157,42 @@ def t6(c):
         dif = np.linalg.norm(got - want, axis=1)[f]
         c.require(np.median(dif) < 0.02 and np.percentile(dif, 90) < 0.1,
                   f"rover {rov}: fixes differ from the reference by {np.median(dif):.3f} m (median)")
+
+
+SYSTEMS7 = ("G", "C", "GC", "GEC")
+
+
+def tlse_summary(c):
+    """Task 7's numbers from the library: per system combination, on the real TLSE hour."""
+    def make():
+        tl = datasets.load_tlse_2022()
+        obs, nav = gnss.read_rinex_obs(tl.obs), gnss.read_rinex_nav(tl.nav)
+        out = {k: {} for k in ("n_sats7", "pdop7", "up_median7", "up_spread7")}
+        for s in SYSTEMS7:
+            sol = gnss.single_point_positions(obs, nav, systems=s)
+            fixed = np.isfinite(sol.positions[:, 0])
+            up = sol.enu_errors(tl.header_position)[fixed, 2]
+            out["n_sats7"][s] = float(np.median(sol.n_sats[fixed]))
+            out["pdop7"][s] = float(np.nanmedian(sol.dop.pdop))
+            out["up_median7"][s] = float(np.median(up))
+            out["up_spread7"][s] = float(np.percentile(np.abs(up - np.median(up)), 95))
+            if s == "GC":
+                out["isb7"] = float(np.nanmedian(sol.isb[:, 0]))
+        return out
+    return c.cached("tlse", make)
+
+
+@check("07-t7-tests")
+def t7(c):
+    names = ("n_sats7", "pdop7", "up_median7", "up_spread7")
+    got = {k: c.value(k) for k in names}
+    isb = c.value("isb7")
+    if not c.judging:
+        return
+    want = tlse_summary(c)
+    for k in names:
+        c.require(isinstance(got[k], dict) and set(got[k]) == set(SYSTEMS7),
+                  f"{k} should be a dict with the keys {SYSTEMS7}")
+        for s in SYSTEMS7:
+            c.close(f"{k}[{s!r}]", got[k][s], want[k][s], rtol=1e-4, atol=1e-3)
+    c.close("isb7 (BeiDou's inter-system bias in 'GC', m)", isb, want["isb7"], rtol=1e-4, atol=1e-3)

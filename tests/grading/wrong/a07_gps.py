@@ -78,4 +78,21 @@ def spp(e, iono=True, tropo=True, mask_deg=15.0):
     return out
 ''',
     },
+    # Task 7 with the ECEF Z difference taken for "up": at Toulouse (43.6° N) Z mixes north into the height,
+    # so the medians and spreads are wrong; the satellite counts, PDOP and ISB are right but the cell fails.
+    "up_from_ecef_z": {
+        "07-t7-answer": '''
+n_sats7, pdop7, up_median7, up_spread7 = {}, {}, {}, {}
+for _s in SYSTEMS7:
+    _sol = gnss.single_point_positions(obs3, nav3, systems=_s)
+    _up = _sol.positions[:, 2] - tl.header_position[2]
+    _up = _up[np.isfinite(_up)]
+    n_sats7[_s] = float(np.median(_sol.n_sats))
+    pdop7[_s] = float(np.nanmedian(_sol.dop.pdop))
+    up_median7[_s] = float(np.median(_up))
+    up_spread7[_s] = float(np.percentile(np.abs(_up - np.median(_up)), 95))
+    if _s == "GC":
+        isb7 = float(np.nanmedian(_sol.isb[:, 0]))
+''',
+    },
 }
