@@ -5,17 +5,21 @@ compares them, here in the grader's process, with the reference library.
 """
 
 import numpy as np
+from scipy.optimize import least_squares
 
-from mcsensors import ultrasonic
+from mcsensors import datasets, ultrasonic
 from mcsensors.verdicts import check
 
 MIN_RANGE, MAX_RANGE = 0.2, 6.0
 # the data sets the notebook draws with grading.seed(name, default)
 SEEDS = ("flight",)
 # what the answers must compute themselves: stubbed in the grading kernel's copy of the library
-# (ultrasonic._rolling_nanmedian, used only by valid_readings and recover_height, goes with them)
+# (ultrasonic._rolling_nanmedian, used only by valid_readings and recover_height, goes with them;
+# _mad_sigma, used only by fit_range, goes with it). The set-up cells need none of them: task 4's data
+# cell only loads the bench (datasets.load_hcsr04_bench).
 FORBIDDEN = {"ultrasonic": ("speed_of_sound", "distance_from_echo", "tilt_error", "temperature_error",
-                            "height_from_range", "valid_readings", "recover_height")}
+                            "height_from_range", "valid_readings", "recover_height", "fit_range",
+                            "blind_zone", "temperature_of_speed", "_mad_sigma")}
 
 
 def make_flight(rng):
@@ -78,3 +82,62 @@ def t3(c):
         if c.judging:
             rms = float(np.sqrt(np.mean((got - h) ** 2)))
             c.require(rms < 0.06, f"RMS height error {rms:.3f} m on a test flight (limit 0.06 m)")
+
+
+def bench_data(c):
+    """The real HC-SR04 bench as the notebook loads it."""
+    return c.cached("bench", datasets.load_hcsr04_bench)
+
+
+def bench_variants(c, n=3):
+    """Other benches from the real one: a few used rows dropped, the readings scaled and shifted
+    (``s·reading + o``, another timer constant and trigger delay), the blind rows kept. Drawn again
+    where a row's residual lies within 20 % of the outlier threshold, so that any faithful
+    implementation of the rule classifies every row the same way."""
+    b = bench_data(c)
+    r = c.rng("bench")
+    out = []
+    while len(out) < n:
+        keep = np.ones(len(b.truth), bool)
+        used = np.flatnonzero(b.truth >= 0.05)
+        keep[r.choice(used, int(r.integers(0, 5)), replace=False)] = False
+        reading = r.uniform(0.97, 1.03) * b.reading[keep] + r.uniform(-0.01, 0.01)
+        truth = b.truth[keep]
+        cal = ultrasonic.fit_range(reading, truth, min_range=0.05)
+        # the classification margin at the robust start line (fit_range's inliers come from it)
+        u = truth >= 0.05
+        A = np.c_[truth[u], np.ones(u.sum())]
+        p = least_squares(lambda q: A @ q - reading[u], np.linalg.lstsq(A, reading[u], rcond=None)[0],
+                          loss="soft_l1", f_scale=0.01).x
+        res = np.abs(reading[u] - A @ p)
+        if np.all(np.abs(res - cal.threshold) > 0.2 * cal.threshold):
+            out.append((reading, truth))
+    return out
+
+
+@check("04-t4-tests")
+def t4(c):
+    b = bench_data(c)
+    cases = [(b.reading, b.truth)] + bench_variants(c)
+    for k, (reading, truth) in enumerate(cases):
+        got = c.call("fit_bench", reading, truth)
+        zone = c.call("blind_zone_of", reading, truth)
+        if not c.judging:
+            continue
+        what = "the real bench" if k == 0 else f"bench variant {k}"
+        want = ultrasonic.fit_range(reading, truth, min_range=0.05)
+        c.require(isinstance(got, list) and len(got) == 3, "fit_bench should return (scale, offset, inliers)")
+        ins = np.asarray(got[2])
+        c.require(ins.shape == truth.shape, f"inliers should have shape {truth.shape}, got {ins.shape}")
+        c.require(np.array_equal(ins.astype(bool), want.inliers),
+                  f"{what}: outliers at rows {np.flatnonzero(~ins.astype(bool) & want.used).tolist()}, expected "
+                  f"{np.flatnonzero(want.outliers).tolist()}")
+        c.close(f"fit_bench scale ({what})", got[0], want.scale, rtol=1e-7)
+        c.close(f"fit_bench offset ({what})", got[1], want.offset, atol=1e-7, rtol=0)
+        c.close(f"blind_zone_of ({what})", zone, ultrasonic.blind_zone(reading, truth), atol=1e-12, rtol=0)
+    got_v, got_t, got_b = c.value("speed_hc"), c.value("temp_hc"), c.value("blind_hc")
+    cal = ultrasonic.fit_range(b.reading, b.truth, min_range=0.05)
+    v = b.assumed_speed / cal.scale
+    c.close("speed_hc (m/s)", got_v, v, rtol=1e-6)
+    c.close("temp_hc (°C)", got_t, ultrasonic.temperature_of_speed(v), atol=1e-3, rtol=0)
+    c.close("blind_hc", got_b, ultrasonic.blind_zone(b.reading, b.truth), atol=1e-12, rtol=0)

@@ -59,4 +59,70 @@ def recover_height(t, d, theta, phi):
     return np.interp(t, t[ok], h[ok])
 ''',
     },
+    # Task 4 by ordinary least squares on every row beyond the blind zone: the off-axis rows pull the line
+    # (scale about 0.2 % lower, offset a centimetre) and none is flagged.
+    "bench_least_squares": {
+        "04-t4-answer": '''
+def fit_bench(reading, truth, min_range=0.05):
+    r = np.asarray(reading, dtype=float)
+    d = np.asarray(truth, dtype=float)
+    used = d >= min_range
+    s, b = np.linalg.lstsq(np.c_[d[used], np.ones(used.sum())], r[used], rcond=None)[0]
+    return float(s), float(b), used
+
+
+def blind_zone_of(reading, truth, rel_tol=0.5):
+    r = np.asarray(reading, dtype=float)
+    d = np.asarray(truth, dtype=float)
+    blind = np.abs(r - d) > rel_tol * d
+    if not blind.any():
+        return 0.0, 0.0
+    r_b = float(r[blind].max())
+    return float(d[r <= r_b].max()), r_b
+
+
+scale_hc, offset_hc, inliers_hc = fit_bench(bench.reading, bench.truth)
+speed_hc = V_SKETCH / scale_hc
+temp_hc = 273.15 * ((speed_hc / 331.3) ** 2 - 1.0)
+blind_hc = blind_zone_of(bench.reading, bench.truth)
+''',
+    },
+    # The fit is right but the implied speed is taken the wrong way round, v = V_SKETCH · scale: a reading
+    # that is too long means the true sound is slower than the sketch assumes, not faster.
+    "bench_speed_inverted": {
+        "04-t4-answer": '''
+from scipy.optimize import least_squares
+
+
+def fit_bench(reading, truth, min_range=0.05):
+    r = np.asarray(reading, dtype=float)
+    d = np.asarray(truth, dtype=float)
+    used = d >= min_range
+    A = np.c_[d[used], np.ones(used.sum())]
+    p = np.linalg.lstsq(A, r[used], rcond=None)[0]
+    p = least_squares(lambda q: A @ q - r[used], p, loss="soft_l1", f_scale=0.01).x
+    res = r - (p[0] * d + p[1])
+    ru = res[used]
+    sigma = 1.4826 * np.median(np.abs(ru - np.median(ru)))
+    inliers = used & (np.abs(res) <= max(3.0 * sigma, 0.005))
+    s, b = np.linalg.lstsq(np.c_[d[inliers], np.ones(inliers.sum())], r[inliers], rcond=None)[0]
+    return float(s), float(b), inliers
+
+
+def blind_zone_of(reading, truth, rel_tol=0.5):
+    r = np.asarray(reading, dtype=float)
+    d = np.asarray(truth, dtype=float)
+    blind = np.abs(r - d) > rel_tol * d
+    if not blind.any():
+        return 0.0, 0.0
+    r_b = float(r[blind].max())
+    return float(d[r <= r_b].max()), r_b
+
+
+scale_hc, offset_hc, inliers_hc = fit_bench(bench.reading, bench.truth)
+speed_hc = V_SKETCH * scale_hc
+temp_hc = 273.15 * ((speed_hc / 331.3) ** 2 - 1.0)
+blind_hc = blind_zone_of(bench.reading, bench.truth)
+''',
+    },
 }
