@@ -7,7 +7,7 @@ Task 7 reads named values computed on the real TLSE hour with the library's mult
 
 Tasks 5 and 6 take the notebook's ``EpochData`` objects (``ep[s]``), which cannot travel as plain
 data: their test cells' hidden parts define two small adapters before ``grading.answer_checks``,
-``_spp_of(station, iono, tropo)`` = ``spp(ep[station], iono=iono, tropo=tropo)`` and
+``_spp_of(station, iono, tropo, mask_deg)`` = ``spp(ep[station], iono=iono, tropo=tropo, mask_deg=mask_deg)`` and
 ``_dgps_of(rover, base, base_position)`` = ``dgps(ep[rover], ep[base], base_position)``. Those two
 tasks use the real GEONET hour (fixed data), as the old hidden tests did.
 """
@@ -28,8 +28,8 @@ FORBIDDEN = {"gnss": ("solve_position", "dop", "dgps_positions", "pseudorange_co
 # Task 7 uses gnss.single_point_positions as a tool, so it stays in the grading kernel's library with
 # what it runs (_solve_epochs, the batch Gauss-Newton _gn_batch / _gn_step, the DOP _dop_from_unit);
 # they are switched off by name while the answers of tasks 1-6, which must not use them, are evaluated
-# (weaker than their removal: a reference saved beforehand gets through, and the flags show such code;
-# tasks 1-4 draw their inputs from the secret, so only tasks 5-6, on the fixed GEONET hour, are exposed).
+# (weaker than their removal: a reference saved beforehand gets through; but tasks 1-4 draw their inputs
+# from the secret, task 5 its elevation mask, and task 6's reference dgps_positions stays removed).
 _SPP = [("gnss", "single_point_positions"), ("gnss", "_solve_epochs"), ("gnss", "_gn_batch"),
         ("gnss", "_gn_step"), ("gnss", "_dop_from_unit")]
 BLOCK_WHILE_CHECKING = {f"07-t{k}-tests": _SPP for k in range(1, 7)}
@@ -124,19 +124,24 @@ def _as_positions(name, got):
 
 @check("07-t5-tests")
 def t5(c):
+    r = c.rng()
     for s in STATIONS:
         for io, tr in ((True, True), (False, False), (True, False)):
-            got = c.call("_spp_of", s, io, tr)
+            # the elevation mask from the secret: a table of the library's fixes saved while
+            # single_point_positions was still reachable (task 7 needs it) cannot anticipate it
+            mask = float(r.uniform(10.0, 20.0))
+            got = c.call("_spp_of", s, io, tr, mask)
             if not c.judging:
                 continue
             obs, nav, _ = geonet(c)
-            want = gnss.single_point_positions(obs[s], nav, iono=io, tropo=tr, weights=None).positions
+            want = gnss.single_point_positions(obs[s], nav, iono=io, tropo=tr, weights=None,
+                                               elevation_mask_deg=mask).positions
             got = _as_positions("spp", got)
             c.require(got.shape == want.shape, f"spp should return shape {want.shape}, got {got.shape}")
             c.require(np.array_equal(np.isnan(got[:, 0]), np.isnan(want[:, 0])), "NaN rows differ from the reference")
             dif = np.linalg.norm(got - want, axis=1)[np.isfinite(want[:, 0])]
             c.require(np.median(dif) < 0.02 and np.percentile(dif, 90) < 0.1,
-                      f"{s} iono={io} tropo={tr}: fixes differ from the reference by {np.median(dif):.3f} m "
+                      f"{s} iono={io} tropo={tr} mask {mask:.1f} deg: fixes differ from the reference by {np.median(dif):.3f} m "
                       f"(median), {np.percentile(dif, 90):.3f} m (90th percentile)")
 
 
