@@ -6,7 +6,7 @@ compares them, here in the grader's process, with the reference library.
 
 import numpy as np
 
-from mcsensors import barometer
+from mcsensors import barometer, datasets
 from mcsensors.verdicts import check
 
 SIGMA_BARO, BIAS_DENSITY, SIGMA_REF, REACH = 0.3, 0.05, 0.05, 8.0
@@ -82,3 +82,25 @@ def t3(c):
                       f"(a tuned filter gets {_rms(ref, b, t):.3f} m)")
             c.close("estimate before the change of later data", np.asarray(got2, dtype=float)[:k0], got[:k0],
                     atol=1e-9)
+
+
+def _noise_drift(t, h):
+    """Task 4's answer from the library: RMS about the least-squares line (m) and its slope (m/h)."""
+    fit = barometer.fit_offset_drift(t, h, np.zeros_like(h))
+    return [fit.rms, fit.drift * 3600.0]
+
+
+@check("05-t4-tests")
+def t4(c):
+    ms = c.cached("ms5611_static", datasets.load_ms5611_static)
+    r = c.rng()
+    # a stretch of the real recording of the grader's choosing (30-200 s, anywhere in it), so that only a
+    # function that really fits the line gets it right
+    n = int(r.uniform(30.0, 200.0) / ms.dt)
+    k = int(r.integers(0, len(ms.t) - n))
+    t, h = ms.t[k:k + n].copy(), ms.h[k:k + n].copy()
+    c.close("noise_and_drift(t, h) on a stretch of the recording", c.call("noise_and_drift", t, h),
+            _noise_drift(t, h), atol=1e-9, rtol=1e-6)
+    want = _noise_drift(ms.t, ms.h)
+    c.close("ms_sigma", c.value("ms_sigma"), want[0], rtol=1e-6)
+    c.close("ms_drift", c.value("ms_drift"), want[1], atol=1e-9, rtol=1e-6)

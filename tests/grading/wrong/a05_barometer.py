@@ -46,4 +46,17 @@ def estimate_bias(t, d_baro, h_ref):
     return out
 ''',
     },
+    # The noise as the plain standard deviation of the reading: the drift is left in it.
+    "noise_not_detrended": {
+        "05-t4-answer": '''
+def noise_and_drift(t, h):
+    t = np.asarray(t, dtype=float)
+    h = np.asarray(h, dtype=float)
+    slope = np.polyfit(t, h, 1)[0]
+    return float(np.std(h)), float(slope * 3600.0)
+
+
+ms_sigma, ms_drift = noise_and_drift(ms.t, ms.h)
+''',
+    },
 }
