@@ -6,14 +6,15 @@ compares them, here in the grader's process, with the reference library.
 
 import numpy as np
 
-from mcsensors import laser
+from mcsensors import datasets, laser
 from mcsensors.verdicts import check
 
 ANGLES = laser.scan_angles(np.deg2rad(40.0), 81)
 # the data sets the notebook draws with grading.seed(name, default)
 SEEDS = ("scene",)
 # what the answers must compute themselves: stubbed in the grading kernel's copy of the library
-FORBIDDEN = {"laser": ("height_from_scan", "laser_distance", "scan_model_bias", "ray_heights", "robust_height")}
+FORBIDDEN = {"laser": ("height_from_scan", "laser_distance", "scan_model_bias", "ray_heights", "robust_height",
+                      "polar_to_cartesian", "fit_line", "split_and_merge", "ransac_line")}
 
 
 def make_scene(rng):
@@ -86,3 +87,56 @@ def t3(c):
         worst = int(np.argmax(np.abs(errs)))
         c.require(np.abs(errs).max() < 0.02, f"{np.sum(np.abs(errs) >= 0.02)} of 20 test scenes are off by 2 cm or "
                                              f"more (worst {100 * errs[worst]:+.1f} cm)")
+
+
+def _wrap(a):
+    return (np.asarray(a, dtype=float) + np.pi) % (2 * np.pi) - np.pi
+
+
+def real_walls(c):
+    """The real 360° scan and its five longest walls (split and merge, as in the lecture): for each, its
+    Hesse line ``(r, alpha)`` and the centre and half-width of the angles of its returns."""
+    def make():
+        s = datasets.load_scan_360()
+        lines = laser.split_and_merge(laser.polar_to_cartesian(s.ranges, s.angles), threshold=0.02, gap=0.1,
+                                      min_points=5, closed=True)
+        walls = []
+        for ln in lines[:5]:
+            a = s.angles[ln.indices]
+            mid = float(np.angle(np.mean(np.exp(1j * a))))
+            walls.append((ln.r, ln.alpha, mid, float(np.max(np.abs(_wrap(a - mid))))))
+        return s.angles, s.ranges, walls
+    return c.cached("scan_360", make)
+
+
+def _judge_wall(c, what, got, r_want, alpha_want):
+    if not c.judging:
+        return
+    g = np.asarray(got, dtype=float).ravel()
+    c.require(g.shape == (2,) and np.isfinite(g).all(), f"{what} should return two numbers (r, alpha), got {got!r}")
+    dr, da = g[0] - r_want, float(_wrap(g[1] - alpha_want))
+    c.require(abs(dr) <= 0.01 and abs(np.degrees(da)) <= 2.0,
+              f"{what} gave r = {g[0]:.3f} m, alpha = {np.degrees(g[1]):.1f}°; the wall there is at "
+              f"r = {r_want:.3f} m, alpha = {np.degrees(alpha_want):.1f}° (within 1 cm and 2°)")
+
+
+@check("06-t4-tests")
+def t4(c):
+    ang, rho, walls = real_walls(c)
+    r = c.rng()
+    # the front sector holds a box in front of the wall: its wall is the longest one
+    _judge_wall(c, "front_wall", c.value("front_wall"), walls[0][0], walls[0][1])
+    for k in r.permutation(len(walls))[:4]:
+        w_r, w_alpha, mid, half = walls[k]
+        # the scan turned by a random angle, and a sector a little wider than the wall: a few returns of the
+        # neighbouring walls or objects come in
+        turn = r.uniform(-np.pi, np.pi)
+        a = np.mod(ang + turn, 2 * np.pi)
+        sector = (float(_wrap(mid + turn)), half + np.deg2rad(r.uniform(6.0, 10.0)))
+        got = c.call("fit_wall", a, rho, sector)
+        _judge_wall(c, f"fit_wall(angles turned by {np.degrees(turn):.0f}°, ranges, "
+                       f"({np.degrees(sector[0]):.0f}° ± {np.degrees(sector[1]):.0f}°))",
+                    got, w_r, float(_wrap(w_alpha + turn)))
+    empty = (float(np.mean(ang[:2])), 1e-4)       # between the first two returns: no return in it
+    ok = c.raises("fit_wall", ang, rho, empty)
+    c.require(ok, "fit_wall should raise ValueError when the sector holds fewer than 3 returns")

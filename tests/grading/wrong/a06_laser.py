@@ -51,4 +51,27 @@ def robust_height(rho, angles, theta, phi):
     return float(np.median(np.cos(theta) * np.cos(phi) * rho[keep] * np.cos(angles[keep])))
 ''',
     },
+    # One total-least-squares line through every return of the sector: the box in front of the wall and the
+    # corners of the neighbouring walls pull it.
+    "wall_fit_not_robust": {
+        "06-t4-answer": '''
+def fit_wall(angles, ranges, sector):
+    angles = np.asarray(angles, dtype=float)
+    ranges = np.asarray(ranges, dtype=float)
+    center, half_width = sector
+    keep = (np.abs((angles - center + np.pi) % (2 * np.pi) - np.pi) <= half_width) & np.isfinite(ranges)
+    if keep.sum() < 3:
+        raise ValueError("fewer than 3 returns in the sector")
+    p = np.c_[ranges[keep] * np.cos(angles[keep]), ranges[keep] * np.sin(angles[keep])]
+    c = p.mean(axis=0)
+    n = np.linalg.svd(p - c)[2][-1]
+    r = float(c @ n)
+    if r < 0:
+        n, r = -n, -r
+    return r, float(np.arctan2(n[1], n[0]))
+
+
+front_wall = fit_wall(scan.angles, scan.ranges, (0.0, np.deg2rad(35.0)))
+''',
+    },
 }
