@@ -13,6 +13,7 @@ from mcsensors.verdicts import check
 DEG = np.pi / 180
 SCALE = 1 / 6000.0
 RATES = [25, 50, 100, 200, 400]
+XSENS_SCALE0 = 1 / 6258.0   # the notebook's SCALE8, the datasheet sensitivity
 # the data sets the notebook draws with grading.seed(name, default)
 SEEDS = ("session3", "still")
 # what the answers must compute themselves: stubbed in the grading kernel's copy of the library
@@ -162,3 +163,49 @@ def t7(c):
     truth, taus, adev = fresh_process(c, c.rng("fresh"))
     fit = c.call("identify", taus, adev)
     c.close("identify(taus, adev) on a fresh process", fit, truth, rtol=0.2)
+
+
+def xsens(c):
+    """The notebook's ``t8, gyro8, bounds8, u8, bias8`` and the calibrated specific force (same calls)."""
+    def make():
+        from mcsensors import datasets, static
+        rec = datasets.load_imu_tk_xsens()
+        found = static.static_intervals(rec.t, rec.acc, t_init=50.0, window=1.01, k=[6], min_intervals=12,
+                                        samples_per_interval=100, g=9.81744, model="triangular")
+        f = found.calibration.apply(rec.acc)
+        bias = -rec.gyro[:static.initial_count(rec.t, 50.0)].mean(axis=0)
+        return rec.t, rec.gyro, np.asarray(found.bounds), f, bias
+    return c.cached("xsens", make)
+
+
+def xsens_subset(r, n_intervals):
+    """Eleven of twelve consecutive intervals (one interior interval left out) from a random start."""
+    start = int(r.integers(0, n_intervals - 12 + 1))
+    drop = int(r.integers(1, 11))
+    return [start + i for i in range(12) if i != drop]
+
+
+@check("02-t8-tests")
+def t8(c):
+    t, raw, bounds, f, bias = xsens(c)
+    full = c.cached("xsens-cal", lambda: gyroscope.calibrate(t, raw, f, bounds, model="full", bias=bias,
+                                                             scale0=XSENS_SCALE0))
+    # LM from the datasheet start reaches the library's optimum to ~1e-7 relative (measured: 3e-8).
+    theta = c.shape("theta8", c.value("theta8"), (9,))
+    if c.judging:
+        c.close("misalignment angles of theta8", theta[:6], full.params[:6], atol=2e-5)
+        c.close("scale factors of theta8", theta[6:], full.params[6:9], rtol=1e-4)
+    # Other intervals of the same recording: a hard-coded theta8 does not fit them.
+    idx = xsens_subset(c.rng(), len(bounds))
+    a0, e0 = int(bounds[idx[0], 0]), int(bounds[idx[-1], 1])
+    sub = bounds[idx] - a0
+    ts, rs, fs = t[a0:e0], raw[a0:e0], f[a0:e0]
+    ref = gyroscope.calibrate(ts, rs, fs, sub, model="full", bias=bias, scale0=XSENS_SCALE0)
+    u = ref.gravity
+    got = c.call("gyro_residuals", ref.params[:9], ts, rs, sub.tolist(), u, bias)
+    c.close("gyro_residuals at the optimum, on other intervals", got, ref.residuals.ravel(), atol=1e-8)
+    got = c.shape("calibrate_gyro on other intervals", c.call("calibrate_gyro", ts, rs, sub.tolist(), u, bias,
+                                                              XSENS_SCALE0), (9,))
+    if c.judging:
+        c.close("calibrate_gyro on other intervals: angles", got[:6], ref.params[:6], atol=2e-5)
+        c.close("calibrate_gyro on other intervals: scales", got[6:], ref.params[6:9], rtol=1e-4)

@@ -136,4 +136,57 @@ adev7 = allan_deviation(still, dt7, m7)
 N_hat, B_hat, K_hat = identify(m7 * dt7, adev7)
 ''',
     },
+    # The rate integrated in the wrong frame: the step matrix of (0, ω) ⊗ q (reference-frame rates) instead of
+    # q ⊗ (0, ω). Shapes are right and LM still converges, to other parameters.
+    "rate_in_reference_frame": {
+        "02-t8-answer": '''from scipy.optimize import least_squares
+
+
+def step_matrices(omega0, omega1, h):
+    def A(w):
+        x, y, z = 0.5 * w[:, 0], 0.5 * w[:, 1], 0.5 * w[:, 2]
+        o = np.zeros_like(x)
+        return np.stack([np.stack([o, -x, -y, -z], -1), np.stack([x, o, -z, y], -1),
+                         np.stack([y, z, o, -x], -1), np.stack([z, -y, x, o], -1)], -2)
+
+    h = np.asarray(h, dtype=float)[:, None, None]
+    w0, w1 = np.asarray(omega0, dtype=float), np.asarray(omega1, dtype=float)
+    A0, Am, A1 = A(w0), A(0.5 * (w0 + w1)), A(w1)
+    I = np.eye(4)
+    K1 = A0
+    K2 = Am @ (I + 0.5 * h * K1)
+    K3 = Am @ (I + 0.5 * h * K2)
+    K4 = A1 @ (I + h * K3)
+    return I + h / 6 * (K1 + 2 * K2 + 2 * K3 + K4)
+
+
+def gyro_residuals(theta, t, raw, bounds, gravity, bias):
+    g = np.asarray(theta, dtype=float)
+    T = np.array([[1, -g[0], g[1]], [g[3], 1, -g[2]], [-g[4], g[5], 1]])
+    omega = (np.asarray(raw, dtype=float) + bias) @ (T @ np.diag(g[6:9])).T
+    t = np.asarray(t, dtype=float)
+    gravity = np.asarray(gravity, dtype=float)
+    out = []
+    for p in range(len(bounds) - 1):
+        j0, j1 = bounds[p][1] - 1, bounds[p + 1][0] - 1
+        M = step_matrices(omega[j0:j1], omega[j0 + 1:j1 + 1], np.diff(t[j0:j1 + 1]))
+        while len(M) > 1:                       # later steps on the left, pairwise
+            if len(M) % 2:
+                M = np.concatenate([M, np.eye(4)[None]])
+            M = M[1::2] @ M[0::2]
+        q = M[0][:, 0] / np.linalg.norm(M[0][:, 0])          # from the identity
+        R = Rotation.from_quat(q[[1, 2, 3, 0]]).as_matrix()
+        out.append(R.T @ gravity[p] - gravity[p + 1])
+    return np.concatenate(out)
+
+
+def calibrate_gyro(t, raw, bounds, gravity, bias, scale0):
+    x0 = np.r_[np.zeros(6), np.full(3, scale0)]
+    sol = least_squares(gyro_residuals, x0, args=(t, raw, bounds, gravity, bias), method="lm", x_scale="jac")
+    return sol.x
+
+
+theta8 = calibrate_gyro(t8, gyro8, bounds8, u8, bias8, SCALE8)
+''',
+    },
 }
