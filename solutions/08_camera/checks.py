@@ -18,31 +18,24 @@ from mcsensors.verdicts import check
 
 # the set-up cell draws no random data (tasks 1-6 are checked on cameras drawn here; 7 is real data)
 SEEDS = ()
-# what the answers must compute themselves: stubbed in the grading kernel's copy of the library
-# (the camera functions the tasks ask for, plus _divide_by_depth, the division of task 1, which only
-# project and camera_to_image use). Dropped, because the set-up cell needs them: calibrate_opencv (it
-# computes K_opencv) and homography (calibrate_opencv -> _check_views calls it on every view), so
-# camera.homography stays callable while grading and task 5 cannot be protected this way.
+# what the answers must compute themselves: stubbed in the grading kernel's copy of the library (the
+# camera functions the tasks ask for, plus _divide_by_depth, the division of task 1). The set-up cell takes
+# K_opencv from OpenCV's own calibration file of these views, so no calibration runs in the kernel and
+# homography and calibrate_opencv can go too.
 FORBIDDEN = {"camera": ("project", "intrinsic_matrix", "earth_to_camera", "camera_to_image", "image_to_pixels",
                         "_divide_by_depth", "zhang_constraints", "intrinsics_from_homographies",
-                        "extrinsics_from_homography", "zhang", "calibrate_chessboard")}
-# OpenCV functions that do a task's job (the lead wires this into the grading kernel; cv2 cannot be
-# stubbed by mcsensors.verdicts.stub_library):
+                        "extrinsics_from_homography", "zhang", "calibrate_chessboard", "homography",
+                        "calibrate_opencv")}
+# OpenCV functions that do a task's job, removed from cv2 in the grading kernel (cv2 cannot be stubbed):
 #   projectPoints              task 1 (project) and task 3 (it also returns d(u, v)/d(fx, fy, cx, cy))
 #   findHomography             task 5 (homography)
-#   calibrateCamera, calibrateCameraRO, calibrateCameraROExtended, initCameraMatrix2D
+#   calibrateCamera*, initCameraMatrix2D
 #                              task 6 (K from homographies: project a synthetic board with each H and
 #                              calibrate) and task 7
-# Not listed, because the set-up cell calls it (camera.calibrate_opencv for K_opencv):
-# calibrateCameraExtended, which can do the job of tasks 6 and 7 just as well. The set-up cell also
-# calls imread, cvtColor, findChessboardCorners, cornerSubPix (camera.detect_corners) and FileStorage
-# (datasets.load_opencv_left_9x6); none of them does a task's job.
-# camera.homography and camera.calibrate_opencv stay (the set-up needs them): switched off by name while the
-# answers of tasks 5-7 are evaluated (a reference saved beforehand gets through; the flags show such code)
-BLOCK_WHILE_CHECKING = {cell: [("camera", "homography"), ("camera", "calibrate_opencv")]
-                        for cell in ("08-t5-tests", "08-t6-tests", "08-t7-tests")}
+# The set-up cell calls imread, cvtColor, findChessboardCorners, cornerSubPix (camera.detect_corners) and
+# FileStorage (datasets.load_opencv_left_9x6); none of them does a task's job.
 FORBIDDEN_CV2 = ("projectPoints", "findHomography", "calibrateCamera", "calibrateCameraRO",
-                 "calibrateCameraROExtended", "initCameraMatrix2D")
+                 "calibrateCameraROExtended", "calibrateCameraExtended", "initCameraMatrix2D")
 
 
 def real_views(c):
@@ -51,7 +44,7 @@ def real_views(c):
         data = datasets.load_opencv_left_9x6()
         board = camera.board_points(data.pattern_size, data.square_size)
         det = camera.detect_corners(data.paths, data.pattern_size)
-        K = camera.calibrate_opencv([board] * len(det.image_points), det.image_points, det.image_size).K
+        K = np.asarray(data.reference["K"], dtype=float)
         return board, [np.asarray(x, dtype=float) for x in det.image_points], K
     return c.cached("real_views", make)
 

@@ -219,7 +219,7 @@ def test_readable_trees_below_tmp_stay_readable(namespaces, tmp_path, monkeypatc
     lib.mkdir()
     (lib / "note.txt").write_text("visible")
     plain = sandbox.read_paths
-    monkeypatch.setattr(sandbox, "read_paths", lambda forbidden=(): plain(forbidden) + [(str(lib), "ro")])
+    monkeypatch.setattr(sandbox, "read_paths", lambda forbidden=(), library=None: plain(forbidden, library) + [(str(lib), "ro")])
     nb = _run([f"print(open({str(lib / 'note.txt')!r}).read())", f"open({str(lib / 'new.txt')!r}, 'w')"],
               tmp_path, namespaces=namespaces)
     assert _text(nb.cells[0]).strip() == "visible"
@@ -230,6 +230,6 @@ def test_readable_trees_below_tmp_stay_readable(namespaces, tmp_path, monkeypatc
 @pytest.mark.slow
 def test_a_kernel_that_cannot_start_stops_the_grading(tmp_path, monkeypatch):
     """Nothing readable, no Python: every notebook would score zero, so it is an error instead."""
-    monkeypatch.setattr(sandbox, "read_paths", lambda forbidden=(): [])
+    monkeypatch.setattr(sandbox, "read_paths", lambda forbidden=(), library=None: [])
     with pytest.raises(sandbox.SandboxError, match="did not start.*no student code had run"):
         _run(["print('never')"], tmp_path, namespaces=False)

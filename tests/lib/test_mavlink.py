@@ -136,10 +136,11 @@ def test_record_stops_after_duration_with_gps_and_range():
 
 
 def test_record_stops_when_the_vehicle_goes_quiet():
-    with _Vehicle(duration=1.0) as v:
+    # long enough that the recorder is listening before the vehicle goes quiet, on a loaded machine too
+    with _Vehicle(duration=3.0) as v:
         rec = mavlink.record(f"udpin:127.0.0.1:{v.port}", idle_timeout=0.5, progress=False,
                              messages=["SCALED_IMU"])
-    assert rec.stopped_by == "timeout" and 10 < rec.counts["SCALED_IMU"] < 80
+    assert rec.stopped_by == "timeout" and 10 < rec.counts["SCALED_IMU"] < 240
 
 
 def test_ctrl_c_stops_cleanly_and_keeps_what_was_recorded():
