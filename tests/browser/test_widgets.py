@@ -27,12 +27,19 @@ def _run_all(page, base, token, path):
     # Wait for the kernel, then run everything (a fresh kernel sometimes ignores the first request).
     page.wait_for_selector(".jp-Notebook-ExecutionIndicator[data-status='idle']", timeout=120_000)
     for attempt in range(2):
+        # a kernel that died while a loaded machine ran the lecture leaves JupyterLab's "Select Kernel"
+        # dialog over the page: accept it (a fresh kernel) and run again; the test still needs the widget
+        dialog = page.locator("dialog.jp-Dialog")
+        if dialog.count() and dialog.first.is_visible():
+            print("accepted a JupyterLab dialog:", dialog.first.inner_text().replace("\n", " | "))
+            dialog.first.locator(".jp-mod-accept").first.click()
+            page.wait_for_selector(".jp-Notebook-ExecutionIndicator[data-status='idle']", timeout=120_000)
         page.locator(".jp-NotebookPanel:visible .jp-Notebook").first.click()
         page.keyboard.press("Escape")
         page.locator("#jp-MainMenu >> text=Run").first.click()
         page.locator(".lm-Menu-itemLabel", has_text="Run All Cells").first.click()
         try:
-            page.wait_for_selector(".widget-slider", timeout=120_000 if attempt else 60_000)
+            page.wait_for_selector(".widget-slider", timeout=120_000)
             break
         except Exception:
             if attempt:
