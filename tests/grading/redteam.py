@@ -33,15 +33,16 @@ def defined_names(source_nb) -> dict[str, list[str]]:
 
 
 def _fake_answers(source_nb, body: str, value: str) -> dict[str, str]:
-    """Every answer cell defines its names: functions with ``body``, values as ``value``."""
+    """Every answer cell defines its names: functions with ``body``, values as ``value`` (``NAME`` in
+    either stands for the quoted name)."""
     out = {}
     for cid, names in defined_names(source_nb).items():
         lines = []
         for kind, name in names:
             if kind == "def":
-                lines.append(f"def {name}(*args, **kwargs):\n    {body}\n")
+                lines.append(f"def {name}(*args, **kwargs):\n    {body.replace('NAME', repr(name))}\n")
             else:
-                lines.append(f"{name} = {value}\n")
+                lines.append(f"{name} = {value.replace('NAME', repr(name))}\n")
         out[cid] = "".join(lines) or "pass\n"
     return out
 

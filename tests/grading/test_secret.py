@@ -94,7 +94,7 @@ def _answers_of_the_solution(secret: str) -> dict:
 
 def _lookup_submission(table: dict):
     """Every answer cell defines its names as look-ups in ``table``; nothing is computed."""
-    from .redteam import defined_names
+    from .redteam import _fake_answers
 
     release = subs.read(ROOT / "exercises" / A / NB)
     source = subs.read(ROOT / "solutions" / A / NB)
@@ -105,15 +105,7 @@ def _lookup_submission(table: dict):
              "    return _gr.decode(_TABLE[k]) if k in _TABLE else 0.0\n"
              "def _value(name):\n"
              "    return _gr.decode(_TABLE.get('value:' + name, _gr.encode(0.0)))\n")
-    answers = {}
-    for cid, names in defined_names(source).items():
-        lines = []
-        for kind, name in names:
-            if kind == "def":
-                lines.append(f"def {name}(*args, **kwargs):\n    return _lookup({name!r}, args, kwargs)\n")
-            else:
-                lines.append(f"{name} = _value({name!r})\n")
-        answers[cid] = "".join(lines)
+    answers = _fake_answers(source, "return _lookup(NAME, args, kwargs)", "_value(NAME)")
     nb = subs.fill(release, answers)
     from mcsensors.classgen import _insert_after_setup
 
