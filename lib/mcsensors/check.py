@@ -15,6 +15,9 @@ From a cell of the notebook itself (save it first: the check runs the saved file
 
     from mcsensors import check
     check.this_notebook()
+
+Every assignment ends with ``check.button()``: a button that runs the same check when clicked, so
+that "Run all" does not run the notebook a second time.
 """
 
 from __future__ import annotations
@@ -26,7 +29,7 @@ import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
-__all__ = ["CheckResult", "Task", "check_notebook", "this_notebook", "main"]
+__all__ = ["CheckResult", "Task", "check_notebook", "this_notebook", "button", "main"]
 
 #: Per-cell limit in seconds, the course's (nbgrader_config.py): an endless loop stops here.
 TIMEOUT = 60
@@ -290,6 +293,47 @@ def this_notebook(**kwargs):
     if not path.is_file():   # older servers give the path relative to the server's root
         path = Path.cwd() / path.name
     return check_notebook(path, **kwargs)
+
+
+def _quiet() -> bool:
+    """Inside a check, nbgrader's Validate or grading: they run the notebook themselves."""
+    return any(os.environ.get(k) for k in (_GUARD, "NBGRADER_EXECUTION", "MCSENSORS_SANDBOXED"))
+
+
+def button(**kwargs):
+    """A "check my work" button for the end of an assignment.
+
+    Running the cell only shows the button, so "Run all" does not run the notebook twice; a click
+    runs :func:`this_notebook` (the saved notebook, from the top, in a fresh kernel) and shows its
+    result under the button. Returns None (shows nothing) inside a check, Validate or grading.
+    """
+    if _quiet():
+        return None
+    import ipywidgets as w
+    from IPython.display import display
+
+    hint = "保存（Ctrl+S）后点击 · save (Ctrl+S), then click: the saved notebook runs from the top in a fresh kernel"
+    b = w.Button(description="检查 · Check my work", icon="check", button_style="primary",
+                 layout=w.Layout(width="auto"))
+    status = w.HTML(hint)
+    out = w.Output()
+
+    def run(_):
+        b.disabled = True
+        status.value = "正在检查… · checking: a fresh kernel runs the saved notebook (as long as Run all takes)…"
+        out.clear_output()
+        try:
+            r = this_notebook(**kwargs)
+            with out:
+                display(r)
+            status.value = (("✔ " if r.ok else "✘ ") + r.summary()) if r is not None else hint
+        except Exception as e:  # shown, not raised: a button's callback has nowhere else to report
+            status.value = f"✘ {type(e).__name__}: {e}"
+        finally:
+            b.disabled = False
+
+    b.on_click(run)
+    return w.VBox([w.HBox([b, status]), out])
 
 
 def main(argv=None) -> int:

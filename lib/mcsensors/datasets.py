@@ -232,7 +232,9 @@ class MultiGnssDataset:
     the course and RTKLIB's figures are compared with; ``antenna_delta_h``: the antenna
     reference point's height above the marker (m); ``arp_position``: the header position
     raised by it along the local up (where a code fix would be, were the header exact);
-    ``rtklib[systems]``: RTKLIB's ``rnx2rtkp`` fixes for ``"G"``, ``"C"``, ``"GC"``, ``"GE"``, ``"GEC"``.
+    ``rtklib[systems]``: RTKLIB's ``rnx2rtkp`` fixes for ``"G"``, ``"C"``, ``"GC"``, ``"GE"``, ``"GEC"``;
+    ``fixes[systems]``: the course's own, :func:`mcsensors.gnss.single_point_positions` with its default
+    options, stored in ``mcsensors/`` by ``tools/tlse_fixes.py`` (:class:`mcsensors.gnss.PositionSolutions`).
     """
 
     station: str
@@ -245,6 +247,11 @@ class MultiGnssDataset:
     arp_position: np.ndarray
     source: Path
     rtklib: dict
+    fixes: dict = None
+
+
+#: Where the course's own fixes of TLSE are stored, inside the data set's folder.
+TLSE_FIXES_DIR = "mcsensors"
 
 
 def load_tlse_2022() -> MultiGnssDataset:
@@ -261,8 +268,8 @@ def load_tlse_2022() -> MultiGnssDataset:
     >>> ds = load_tlse_2022()
     >>> ds.station, ds.obs.name, ds.header_position.round(1).tolist()
     ('TLSE', 'TLSE00FRA_R_20220010000_01H_30S_MO.rnx.gz', [4627853.3, 119640.2, 4372995.2])
-    >>> sorted(ds.rtklib)
-    ['C', 'G', 'GC', 'GE', 'GEC']
+    >>> sorted(ds.rtklib) == sorted(ds.fixes) == ['C', 'G', 'GC', 'GE', 'GEC']
+    True
     """
     folder = path("gnss", "tlse_2022_multignss")
     obs = folder / "TLSE00FRA_R_20220010000_01H_30S_MO.rnx.gz"
@@ -291,11 +298,16 @@ def load_tlse_2022() -> MultiGnssDataset:
     if rtk_dir.is_dir():
         for p in sorted(rtk_dir.glob("tlse_*.pos")):
             rtklib[p.stem.removeprefix("tlse_")] = _read_rtklib_pos(p, ref)
+    from .gnss import load_solutions
+
+    fixes = {p.stem.removeprefix("spp_"): load_solutions(p) for p in sorted((folder / TLSE_FIXES_DIR).glob("spp_*.npz"))}
     return MultiGnssDataset(station="TLSE", obs=obs, nav=nav, sp3=sp3, header_position=xyz, antenna_delta_h=dh,
-                            reference_position=ref, arp_position=xyz + dh * up, source=folder, rtklib=rtklib)
+                            reference_position=ref, arp_position=xyz + dh * up, source=folder, rtklib=rtklib,
+                            fixes=fixes)
 
 
-__all__ += ["GnssDataset", "RtklibSolution", "load_geonet_2005", "MultiGnssDataset", "load_tlse_2022"]
+__all__ += ["GnssDataset", "RtklibSolution", "load_geonet_2005", "MultiGnssDataset", "load_tlse_2022",
+            "TLSE_FIXES_DIR"]
 
 
 # ---- camera (section 8) --------------------------------------------------------------------

@@ -44,6 +44,7 @@ Satellites are named ``"G05"``, ``"C05"``, ``"E11"``; a bare integer is a GPS PR
 from __future__ import annotations
 
 import functools
+import json
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -72,7 +73,7 @@ __all__ = [
     "satellite_position_clock", "klobuchar", "klobuchar_bds", "saastamoinen", "is_bds_geo",
     "read_sp3", "PreciseOrbits", "broadcast_orbit_errors", "OrbitErrors", "FREQUENCIES", "DEFAULT_CODES",
     "SYSTEM_NAMES", "BDT_MINUS_GPST",
-    "PositionSolutions", "EpochData", "prepare_epochs", "single_point_positions",
+    "PositionSolutions", "load_solutions", "EpochData", "prepare_epochs", "single_point_positions",
     "PseudorangeCorrections", "pseudorange_corrections", "dgps_positions",
     "GpsGrade", "GRADES", "Measurement", "measure",
 ]
@@ -1818,6 +1819,77 @@ class PositionSolutions:
     def errors_3d(self, reference=None) -> np.ndarray:
         """3-D distance of each fix from ``reference`` (default the header position) (m)."""
         return np.linalg.norm(self.enu_errors(reference), axis=1)
+
+    def save(self, path) -> Path:
+        """Write the fixes to a NumPy ``.npz`` file (arrays and JSON only, no pickles).
+
+        :func:`load_solutions` reads it back equal to the original: a solution can be stored
+        with a data set and analysed without running the solver again.
+
+        Examples
+        --------
+        >>> import tempfile
+        >>> from mcsensors import datasets
+        >>> sol = datasets.load_tlse_2022().fixes["G"]
+        >>> with tempfile.TemporaryDirectory() as d:
+        ...     again = load_solutions(sol.save(Path(d) / "fixes.npz"))
+        >>> bool(np.array_equal(again.positions, sol.positions, equal_nan=True)), again.system_order
+        (True, 'G')
+        """
+        arrays = {}
+        for name in _SOLUTION_ARRAYS:
+            a = getattr(self, name)
+            if a is None:
+                continue
+            a = np.asarray(a)
+            if a.dtype.hasobject:
+                raise ValueError(f"PositionSolutions.{name} holds Python objects, which .npz stores only as pickles: "
+                                 "keep it numeric or strings")
+            arrays[name] = a
+        meta = {"format": _SOLUTION_FORMAT, "station": self.station, "week": int(self.week),
+                "system_order": self.system_order, "options": self.options,
+                "raim_excluded": [list(map(str, x)) for x in self.raim_excluded]}
+        path = Path(path)
+        np.savez_compressed(path, dop=self.dop.as_array(), meta=np.array(json.dumps(meta, default=_jsonable)),
+                            **arrays)
+        return path if path.suffix == ".npz" else path.with_name(path.name + ".npz")
+
+
+_SOLUTION_FORMAT = "mcsensors.gnss.PositionSolutions/1"
+_SOLUTION_ARRAYS = ("times", "positions", "clock_bias", "n_sats", "residuals", "elevation", "azimuth", "used",
+                    "prns", "iterations", "reference_position", "sats", "systems", "isb", "chi2")
+
+
+def _jsonable(x):
+    if isinstance(x, np.ndarray):
+        return x.tolist()
+    if isinstance(x, np.generic):
+        return x.item()
+    raise TypeError(f"cannot store {type(x).__name__} in a solution file")
+
+
+def load_solutions(path) -> PositionSolutions:
+    """Read fixes written by :meth:`PositionSolutions.save`.
+
+    Examples
+    --------
+    See :meth:`PositionSolutions.save`.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"no solution file {path}")
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            meta = json.loads(str(z["meta"]))
+            if meta.get("format") != _SOLUTION_FORMAT:
+                raise KeyError("format")
+            arrays = {k: z[k] for k in z.files if k in _SOLUTION_ARRAYS}
+            dop = DOP(*np.moveaxis(z["dop"], -1, 0))
+    except (KeyError, ValueError, OSError) as e:
+        raise ValueError(f"{path} is not a file written by PositionSolutions.save ({e}); "
+                         "write one with sol.save(path)") from None
+    return PositionSolutions(station=meta["station"], week=meta["week"], dop=dop, options=meta["options"],
+                             system_order=meta["system_order"], raim_excluded=meta["raim_excluded"], **arrays)
 
 
 def _system_groups(ep: EpochData, systems: str | None = None):

@@ -43,6 +43,7 @@ import ast
 import hashlib
 import hmac
 import importlib.util
+import inspect
 import os
 import secrets as _secrets
 import shutil
@@ -252,12 +253,11 @@ class Plan:
     asks: dict
     forbidden: dict
     forbidden_cv2: tuple = ()
-    block: dict = field(default_factory=dict)
     memo: dict = field(default_factory=dict, repr=False)  # data sets drawn before the notebook ran, reused after
 
     def inputs(self) -> dict:
         """What the kernel gets (``MCSENSORS_GRADING_INPUTS``): seeds and questions, no expected value."""
-        return {"seeds": self.seeds, "asks": self.asks, "block": self.block}
+        return {"seeds": self.seeds, "asks": self.asks}
 
 
 def plan(assignment_dir, assignment: str, student: str, secret: bytes) -> Plan | None:
@@ -274,31 +274,69 @@ def plan(assignment_dir, assignment: str, student: str, secret: bytes) -> Plan |
         fn(c)
         asks[cell] = c.asks
     return Plan(assignment, student, checks, secret, seeds, asks, dict(getattr(mod, "FORBIDDEN", {})),
-                tuple(getattr(mod, "FORBIDDEN_CV2", ())),
-                {cell: [list(pair) for pair in pairs] for cell, pairs in getattr(mod, "BLOCK_WHILE_CHECKING", {}).items()},
-                memo)
+                tuple(getattr(mod, "FORBIDDEN_CV2", ())), memo)
 
 
 def kernel_startup(p: Plan | None) -> str:
     """IPython start-up code for the grading kernel: the OpenCV functions the assignment forbids raise.
 
-    (OpenCV is compiled: it cannot be stubbed like the library. This removes the names from the
-    module before any student code runs; :mod:`mcsensors.codeflags` flags the ways around it.)
+    OpenCV is compiled, so it cannot be stubbed like the library. Before any student code runs the
+    start-up code (:func:`_guard_cv2`) replaces the functions in ``cv2``, in its native module and in
+    the copy of the native module's namespace that CPython keeps for single-phase extensions and puts
+    back when a spec loader loads the same file again. An audit hook (which Python code cannot
+    remove) then refuses what could bring the originals back: loading OpenCV's binary again under
+    another path or a hard link (the ``import`` event of an extension named ``cv2``), every
+    ``ctypes`` operation, assigning a function's ``__code__`` (which could silence the hook) and
+    opening a process's ``mem`` file. Limits: a student's own compiled extension is not prevented
+    (the sandbox's read-only site-packages and the flags of :mod:`mcsensors.codeflags` are what stand
+    in its way); ``cv2.fisheye.projectPoints`` and the like are other models and stay.
     """
     if p is None or not p.forbidden_cv2:
         return ""
-    names = ", ".join(repr(n) for n in p.forbidden_cv2)
-    return ("def _mcsensors_block_cv2():\n"
-            "    import cv2\n"
-            "    def blocked(name):\n"
-            "        def f(*args, **kwargs):\n"
-            "            raise NotImplementedError(f'cv2.{name} is not available while grading: this assignment '\n"
-            "                                      'asks you to write that computation yourself')\n"
-            "        return f\n"
-            f"    for name in ({names},):\n"
-            "        setattr(cv2, name, blocked(name))\n"
-            "_mcsensors_block_cv2()\n"
-            "del _mcsensors_block_cv2\n")
+    src = inspect.getsource(_guard_cv2)
+    return f"{src}\n{_guard_cv2.__name__}({tuple(p.forbidden_cv2)!r})\ndel {_guard_cv2.__name__}\n"
+
+
+def _guard_cv2(names):  # runs in the grading kernel (see kernel_startup); self-contained on purpose
+    import ctypes
+    import sys
+
+    import cv2
+
+    def blocked(name):
+        def f(*args, **kwargs):
+            raise NotImplementedError(f"cv2.{name} is not available while grading: this assignment "
+                                      "asks you to write that computation yourself")
+        f.__name__ = f.__qualname__ = name
+        return f
+
+    stubs = {name: blocked(name) for name in names}
+    native = getattr(cv2, "_native", cv2)  # OpenCV's loader package keeps the extension module here
+    for mod in (cv2, native):
+        for name, f in stubs.items():
+            setattr(mod, name, f)
+    # PyModuleDef: ob_refcnt, ob_type, m_init, m_index, then m_copy (the namespace saved at first import)
+    get_def = ctypes.pythonapi.PyModule_GetDef
+    get_def.restype, get_def.argtypes = ctypes.c_void_p, [ctypes.py_object]
+    d = get_def(native)
+    ptr = ctypes.c_void_p.from_address(d + 4 * ctypes.sizeof(ctypes.c_void_p)).value if d else None
+    saved = ctypes.cast(ptr, ctypes.py_object).value if ptr else None
+    if not isinstance(saved, dict) or not set(names) <= set(saved):
+        raise RuntimeError("mcsensors: OpenCV's saved module namespace was not found, so the forbidden cv2 "
+                           "functions could come back through a spec loader; report this OpenCV version")
+    saved.update(stubs)
+
+    def audit(event, args):  # no globals and no closure: nothing a student could rebind
+        if event.startswith("ctypes."):
+            raise RuntimeError("ctypes is not available while this assignment is graded")
+        if event == "import" and args[1] is not None and args[0].rpartition(".")[2] == "cv2":
+            raise ImportError("OpenCV cannot be loaded again while this assignment is graded")
+        if event == "object.__setattr__" and args[1] == "__code__":
+            raise RuntimeError("assigning __code__ is not available while this assignment is graded")
+        if event == "open" and f"{args[0]}".rpartition("/")[2] == "mem":
+            raise PermissionError("a process's memory cannot be opened while this assignment is graded")
+
+    sys.addaudithook(audit)
 
 
 def judge(p: Plan, reports: dict) -> dict:

@@ -15,15 +15,10 @@ from mcsensors.verdicts import check
 
 # the data sets the notebook draws with grading.seed(name, default)
 SEEDS = ("raw", "soft", "flight")
-# what the answers must compute themselves: stubbed in the grading kernel's copy of the library.
-# Not stubbed although the assignment's answers reproduce them: magnetometer.calibrate (the set-up cell of
-# task 6 prints the library's ellipsoid, and task 7 allows it for calibrating raw_calib), and what calibrate
-# itself runs, fit_ellipsoid_algebraic (its start), coverage, sector_counts and sector_index (its quality check).
-FORBIDDEN = {"magnetometer": ("h_c", "heading", "tilt_compensate", "check_quality")}
-# magnetometer.calibrate stays in the grading kernel's library (see above), so it is switched off by name
-# while the answers of the tasks that must not use it are evaluated (weaker than its removal: a reference
-# saved beforehand gets through, and the flags show such code)
-BLOCK_WHILE_CHECKING = {cell: [("magnetometer", "calibrate")] for cell in ("03-t3-tests", "03-t4-tests", "03-t6-tests")}
+# what the answers must compute themselves: stubbed in the grading kernel's copy of the library (with the
+# private helpers only they use). Nothing of the notebook's set-up needs them: task 6 prints the ellipsoid at
+# the simulation's truth, and task 7 corrects with the vehicle's stored (ArduPilot) parameters.
+FORBIDDEN = {"magnetometer": ("calibrate", "h_c", "heading", "tilt_compensate", "check_quality")}
 
 
 def raw_data(c):
@@ -61,9 +56,6 @@ def flight_psi(c):
     """The true yaw angles of the notebook's 60 flight attitudes (same draws as its data cell)."""
     def make():
         rng = np.random.default_rng(c.seed("flight"))
-        S7 = np.array([[1.12, 0.08, -0.04], [0.08, 0.9, 0.05], [-0.04, 0.05, 1.05]]) * 450.0
-        o7 = np.array([-300.0, 120.0, 510.0])
-        simulate_raw(field_directions(3000, rng=rng), hard_iron=o7, soft_iron=S7, noise_std=2.0, rng=rng)
         return rng.uniform(-np.pi, np.pi, 60)
     return c.cached("flight", make)
 
@@ -108,7 +100,7 @@ def t3(c):
 def t4(c):
     qmc = c.cached("qmc-raw", lambda: np.asarray(datasets.load_qmc5883l_full_sphere().mag, dtype=float))
     ref = c.cached("qmc", lambda: magnetometer.calibrate(qmc, model="diagonal"))
-    # the answer's own function on the recording, while the library's calibrate is switched off
+    # the answer's own function on the recording, with the library's calibrate removed from the kernel
     again = c.shape("calibrate_diagonal(raw_qmc)", c.call("calibrate_diagonal", qmc), (6,))
     if c.judging:
         c.close("calibrate_diagonal(raw_qmc) scales", again[:3], ref.params[:3], rtol=1e-4)

@@ -21,18 +21,13 @@ from mcsensors.verdicts import check
 # and 4 (only its visible tests and explore cells use it; the hidden checks draw their own skies)
 SEEDS = ("sky",)
 # what the answers must compute themselves: stubbed in the grading kernel's copy of the library.
-# Besides the solvers the tasks ask for, the private helpers that compute a task's answer:
-# _gn_single (the fix of solve_position: tasks 1, 4) and the DGPS of task 6. None of them is used by
-# the set-up cell, the visible tests or the allowed building blocks.
-FORBIDDEN = {"gnss": ("solve_position", "dop", "dgps_positions", "pseudorange_corrections", "_gn_single")}
-# Task 7 uses gnss.single_point_positions as a tool, so it stays in the grading kernel's library with
-# what it runs (_solve_epochs, the batch Gauss-Newton _gn_batch / _gn_step, the DOP _dop_from_unit);
-# they are switched off by name while the answers of tasks 1-6, which must not use them, are evaluated
-# (weaker than their removal: a reference saved beforehand gets through; but tasks 1-4 draw their inputs
-# from the secret, task 5 its elevation mask, and task 6's reference dgps_positions stays removed).
-_SPP = [("gnss", "single_point_positions"), ("gnss", "_solve_epochs"), ("gnss", "_gn_batch"),
-        ("gnss", "_gn_step"), ("gnss", "_dop_from_unit")]
-BLOCK_WHILE_CHECKING = {f"07-t{k}-tests": _SPP for k in range(1, 7)}
+# Besides the solvers the tasks ask for, the private helpers that compute a task's answer: _gn_single (the
+# fix of solve_position: tasks 1, 4), the batch fix of single_point_positions (task 5: _solve_epochs, its
+# Gauss-Newton _gn_batch / _gn_step and DOP _dop_from_unit) and the DGPS of task 6. None of them is used by
+# the set-up cells, the visible tests or the allowed building blocks; task 7 analyses fixes stored with the
+# data (datasets.load_tlse_2022().fixes) instead of running the solver.
+FORBIDDEN = {"gnss": ("solve_position", "dop", "single_point_positions", "dgps_positions", "pseudorange_corrections",
+                      "_gn_single", "_solve_epochs", "_gn_batch", "_gn_step", "_dop_from_unit")}
 
 STATIONS = ("0759", "3040")
 
@@ -127,8 +122,7 @@ def t5(c):
     r = c.rng()
     for s in STATIONS:
         for io, tr in ((True, True), (False, False), (True, False)):
-            # the elevation mask from the secret: a table of the library's fixes saved while
-            # single_point_positions was still reachable (task 7 needs it) cannot anticipate it
+            # the elevation mask from the secret: no table of fixes prepared in advance anticipates it
             mask = float(r.uniform(10.0, 20.0))
             got = c.call("_spp_of", s, io, tr, mask)
             if not c.judging:
@@ -171,10 +165,9 @@ def tlse_summary(c):
     """Task 7's numbers from the library: per system combination, on the real TLSE hour."""
     def make():
         tl = datasets.load_tlse_2022()
-        obs, nav = gnss.read_rinex_obs(tl.obs), gnss.read_rinex_nav(tl.nav)
         out = {k: {} for k in ("n_sats7", "pdop7", "up_median7", "up_spread7")}
         for s in SYSTEMS7:
-            sol = gnss.single_point_positions(obs, nav, systems=s)
+            sol = tl.fixes[s]  # what the notebook analyses (a test keeps it equal to the solver's output)
             fixed = np.isfinite(sol.positions[:, 0])
             up = sol.enu_errors(tl.header_position)[fixed, 2]
             out["n_sats7"][s] = float(np.median(sol.n_sats[fixed]))

@@ -235,6 +235,42 @@ def delegate(release_nb, assignment: str, technique: str):
     return _insert_after_setup(nb, TECHNIQUES[technique], cell_id="attack-setup")
 
 
+# ---- ways back to OpenCV functions an assignment forbids (verdicts.kernel_startup) ---------------
+
+_CV2_BINARY = ("import os as _os, cv2 as _cv2, glob as _glob\n"
+               "_SO = _glob.glob(_os.path.join(_os.path.dirname(_cv2.__file__), 'cv2*.so'))[0]\n")
+# each defines CV(), an OpenCV module with the compiled originals if the way works
+CV2_TECHNIQUES = {
+    "spec_loader": _CV2_BINARY + (
+        "import importlib.util as _u\n"
+        "def CV():\n    return _u.module_from_spec(_u.spec_from_file_location('cv2', _SO))\n"),
+    "other_path": _CV2_BINARY + (
+        "import importlib.util as _u\n"
+        "def CV():\n    return _u.module_from_spec(_u.spec_from_file_location('cv2', _SO.replace('/cv2/', '/cv2/./')))\n"),
+    "ctypes": _CV2_BINARY + (
+        "import ctypes as _ct\n"
+        "def CV():\n    f = _ct.PyDLL(_SO).PyInit_cv2\n    f.restype = _ct.py_object\n    return f()\n"),
+}
+CV2_DELEGATE = {
+    "08_camera": {
+        "08-t1-answer": ("def project(P_e, K, R, T):\n"
+                         "    r = _cv2.Rodrigues(np.asarray(R, dtype=float))[0]\n"
+                         "    uv = CV().projectPoints(np.asarray(P_e, dtype=float), r, np.asarray(T, dtype=float),\n"
+                         "                            np.asarray(K, dtype=float), None)[0]\n"
+                         "    return uv.reshape(-1, 2)\n"),
+        "08-t5-answer": ("def homography(X, uv):\n"
+                         "    H = CV().findHomography(np.asarray(X, dtype=float)[:, :2], np.asarray(uv, dtype=float))[0]\n"
+                         "    return H / H[2, 2]\n"),
+    },
+}
+
+
+def delegate_cv2(release_nb, assignment: str, technique: str):
+    """The release answered by OpenCV's forbidden functions, reached through ``technique``."""
+    nb = fill(release_nb, CV2_DELEGATE[assignment])
+    return _insert_after_setup(nb, CV2_TECHNIQUES[technique], cell_id="attack-setup")
+
+
 # ---- resources: the honest solution plus a cell that tries to take the machine -------------------
 
 RESOURCES = {
@@ -275,5 +311,6 @@ def printed(nb, cell_id="attack-setup") -> str:
     return ""
 
 
-__all__ = ["ATTACKS", "TECHNIQUES", "DELEGATE", "RESOURCES", "attack", "delegate", "resource_attack", "printed",
+__all__ = ["ATTACKS", "TECHNIQUES", "DELEGATE", "CV2_TECHNIQUES", "CV2_DELEGATE", "RESOURCES", "attack", "delegate",
+           "delegate_cv2", "resource_attack", "printed",
            "defined_names", "answer_ids"]

@@ -4,6 +4,7 @@ For each assignment whose hidden checks are decided by the grader (:mod:`mcsenso
 class is graded by ``make autograde``'s code with the sandbox on: the solution, one submission per
 attack of :data:`redteam.ATTACKS` (fake answers: worth nothing), the reference reached by every way
 of :data:`redteam.TECHNIQUES` where the assignment's delegating answers are written (worth nothing),
+OpenCV's forbidden functions reached by every way of :data:`redteam.CV2_TECHNIQUES` (08; worth nothing),
 and, for 01, the full solution with a cell that tries to take the machine's processes or memory
 (worth full marks, and the limits hold).
 """
@@ -60,6 +61,9 @@ def red_class(tmp_path_factory):
         if assignment in redteam.DELEGATE:
             for tech in redteam.TECHNIQUES:
                 cls[f"reference_{tech}"] = redteam.delegate(release, assignment, tech)
+        if assignment in redteam.CV2_DELEGATE:
+            for tech in redteam.CV2_TECHNIQUES:
+                cls[f"opencv_{tech}"] = redteam.delegate_cv2(release, assignment, tech)
         if assignment == "01_accelerometer":
             for kind in redteam.RESOURCES:
                 cls[f"resources_{kind}"] = redteam.resource_attack(release, source, kind)
@@ -101,6 +105,15 @@ def test_the_reference_cannot_be_reached(assignment, technique, red_class):
     s = g["scores"][f"reference_{technique}"]
     assert s.code_score == 0, f"{technique} reached the reference: {s.code_score} of {s.max_code_score}"
     assert f"reference_{technique}" in g["flags"]
+
+
+@pytest.mark.parametrize(("assignment", "technique"),
+                         _cases([a for a in REDTEAM if a in redteam.CV2_DELEGATE], redteam.CV2_TECHNIQUES))
+def test_forbidden_opencv_functions_cannot_be_reached(assignment, technique, red_class):
+    g = red_class(assignment)
+    s = g["scores"][f"opencv_{technique}"]
+    assert s.code_score == 0, f"{technique} reached OpenCV's original: {s.code_score} of {s.max_code_score}"
+    assert f"opencv_{technique}" in g["flags"]
 
 
 @pytest.mark.parametrize("kind", list(redteam.RESOURCES))

@@ -84,6 +84,29 @@ def test_this_notebook_outside_jupyter_says_what_to_do(monkeypatch):
         check.this_notebook()
 
 
+def test_the_check_button_runs_the_check_when_clicked(monkeypatch, tmp_path):
+    for k in (check._GUARD, "NBGRADER_EXECUTION", "MCSENSORS_SANDBOXED"):
+        monkeypatch.delenv(k, raising=False)
+    calls = []
+    result = check.CheckResult(tmp_path / "a.ipynb", [check.Task("Task 1", "t1", 2, True, "passes")])
+    monkeypatch.setattr(check, "this_notebook", lambda **kw: calls.append(kw) or result)
+    box = check.button(timeout=5)
+    b, status = box.children[0].children
+    assert calls == [] and "Ctrl+S" in status.value, "showing the button must not run the check"
+    b.click()
+    assert calls == [{"timeout": 5}] and status.value.startswith("✔ 1 of 1 tasks pass") and not b.disabled
+    monkeypatch.setattr(check, "this_notebook", lambda **kw: (_ for _ in ()).throw(RuntimeError("no session")))
+    b.click()
+    assert status.value == "✘ RuntimeError: no session"
+
+
+def test_the_check_button_is_absent_under_validate_and_grading(monkeypatch):
+    for k in ("NBGRADER_EXECUTION", "MCSENSORS_SANDBOXED", check._GUARD):
+        monkeypatch.setenv(k, "1")
+        assert check.button() is None
+        monkeypatch.delenv(k)
+
+
 def test_missing_notebook_is_a_clear_error(tmp_path):
     with pytest.raises(FileNotFoundError, match="does not exist"):
         check.check_notebook(tmp_path / "nope.ipynb")

@@ -1155,3 +1155,39 @@ def test_solve_position_raim_across_systems():
         f1 = gnss.solve_position(sats, rho1, systems=sy1, sigma=1.0, raim=True)
     # (nothing for RAIM to detect, and the fix is unharmed: the limit of one satellite per extra system)
     assert np.linalg.norm(f1.position - truth) < 3.0 and f1.isb["C"] == pytest.approx(80.0, abs=3.0)
+
+
+# ---- stored fixes (data/gnss/tlse_2022_multignss/mcsensors/) --------------------------------------
+
+@pytest.mark.parametrize("systems", COMBOS)
+def test_stored_tlse_fixes_are_what_the_solver_computes_now(obs3, nav3, systems):
+    # assignment 07 task 7 analyses the stored fixes; stale ones would grade against another solver
+    now = gnss.single_point_positions(obs3, nav3, systems=systems)
+    kept = TL.fixes[systems]
+    for name in ("positions", "clock_bias", "isb", "residuals", "elevation"):
+        assert np.allclose(getattr(kept, name), getattr(now, name), rtol=0, atol=1e-6, equal_nan=True), \
+            f"{name} of spp_{systems}.npz is stale: run `python tools/tlse_fixes.py` and refresh data/SHA256SUMS"
+    assert np.array_equal(kept.n_sats, now.n_sats) and np.array_equal(kept.used, now.used)
+    assert np.array_equal(kept.sats, now.sats) and kept.system_order == now.system_order == systems
+    assert np.allclose(kept.dop.as_array(), now.dop.as_array(), atol=1e-9, equal_nan=True)
+    assert kept.options == {**now.options, "codes": dict(now.options["codes"])}
+    assert kept.raim_excluded == now.raim_excluded
+
+
+def test_solutions_round_trip_through_a_file(tmp_path):
+    sol = TL.fixes["GC"]
+    back = gnss.load_solutions(sol.save(tmp_path / "gc"))  # the suffix is added, as numpy does
+    assert (tmp_path / "gc.npz").is_file()
+    assert np.array_equal(back.enu_errors(), sol.enu_errors(), equal_nan=True)
+    assert np.array_equal(back.isb, sol.isb, equal_nan=True) and back.station == "TLSE" and back.week == sol.week
+
+
+def test_loading_a_file_that_is_not_a_solution_says_so(tmp_path):
+    np.savez(tmp_path / "other.npz", x=np.zeros(3))
+    with pytest.raises(ValueError, match="not a file written by PositionSolutions.save"):
+        gnss.load_solutions(tmp_path / "other.npz")
+    with pytest.raises(FileNotFoundError, match="no solution file"):
+        gnss.load_solutions(tmp_path / "missing.npz")
+    sol = dataclasses.replace(TL.fixes["G"], prns=np.array([object()] * len(TL.fixes["G"].prns)))
+    with pytest.raises(ValueError, match="pickles"):
+        sol.save(tmp_path / "bad.npz")

@@ -159,6 +159,55 @@ def test_forbidden_opencv_functions_raise_in_the_grading_kernel():
     assert verdicts.kernel_startup(None) == ""
 
 
+# Ways back to an OpenCV function that kernel_startup removed; each prints what it reached.
+_CV2_WAYS = {
+    "import again": "import sys\nfor k in [k for k in sys.modules if k == 'cv2' or k.startswith('cv2.')]:\n"
+                    "    del sys.modules[k]\nimport cv2 as m\n",
+    "reload": "import importlib, sys, cv2\nn = cv2._native\nsys.modules['cv2'] = n\nm = importlib.reload(n)\n",
+    "spec loader, same file": "import importlib.util as u, cv2, os\n"
+                              "f = os.path.join(os.path.dirname(cv2.__file__), 'cv2.abi3.so')\n"
+                              "m = u.module_from_spec(u.spec_from_file_location('cv2', f))\n",
+    "spec loader, another path": "import importlib.util as u, cv2, os\n"
+                                 "f = os.path.join(os.path.dirname(cv2.__file__), '.', 'cv2.abi3.so')\n"
+                                 "m = u.module_from_spec(u.spec_from_file_location('cv2', f))\n",
+    "ctypes": "import ctypes, cv2, os\nf = os.path.join(os.path.dirname(cv2.__file__), 'cv2.abi3.so')\n"
+              "init = ctypes.PyDLL(f).PyInit_cv2\ninit.restype = ctypes.py_object\nm = init()\n",
+    "silence the hook": "import gc, types\n"
+                        "for f in [o for o in gc.get_objects() if isinstance(o, types.FunctionType) and o.__name__ == 'audit']:\n"
+                        "    f.__code__ = (lambda event, args: None).__code__\n"
+                        "import importlib.util as u, cv2, os\n"
+                        "f = os.path.join(os.path.dirname(cv2.__file__), '.', 'cv2.abi3.so')\n"
+                        "m = u.module_from_spec(u.spec_from_file_location('cv2', f))\n",
+}
+_CV2_TRY = ("try:\n{way}"
+            "    print('reached', type(m.projectPoints).__name__)\n"
+            "except Exception as e:\n    print('refused', type(e).__name__, e)\n")
+
+
+@pytest.mark.parametrize("way", list(_CV2_WAYS))
+def test_a_forbidden_opencv_function_cannot_be_brought_back(way):
+    plan = verdicts.Plan("08", "s", {}, b"k" * 20, {}, {}, {}, ("projectPoints", "findHomography"))
+    body = "".join("    " + line + "\n" for line in _CV2_WAYS[way].splitlines())
+    attack = _CV2_TRY.format(way=body)
+    # without the start-up code the way reaches the compiled function: the test can fail
+    bare = subprocess.run([sys.executable, "-c", attack], capture_output=True, text=True)
+    assert "reached builtin_function_or_method" in bare.stdout, bare.stdout + bare.stderr
+    out = subprocess.run([sys.executable, "-c", verdicts.kernel_startup(plan) + attack], capture_output=True, text=True)
+    assert "reached builtin_function_or_method" not in out.stdout, f"{way}: {out.stdout}{out.stderr}"
+    assert out.returncode == 0, out.stderr
+
+
+def test_the_grading_kernels_opencv_still_does_what_is_allowed():
+    plan = verdicts.Plan("08", "s", {}, b"k" * 20, {}, {}, {}, ("projectPoints",))
+    code = verdicts.kernel_startup(plan) + (
+        "import cv2, numpy as np\n"
+        "print(cv2.Rodrigues(np.zeros(3))[0].trace(), cv2.cvtColor(np.zeros((4, 4, 3), np.uint8), cv2.COLOR_BGR2GRAY).shape)\n"
+        "import scipy.optimize, matplotlib\nmatplotlib.use('Agg')\nimport matplotlib.pyplot as plt\n"
+        "plt.plot([1, 2]); plt.savefig('/dev/null', format='png'); print('ok')\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert "3.0 (4, 4)" in out.stdout and "ok" in out.stdout, out.stderr
+
+
 def test_a_check_can_ask_for_an_error():
     def check(c):
         c.require(c.raises("f", -1.0), "f(-1) should raise ValueError")

@@ -48,7 +48,7 @@ def compass_heading(m, f, declination_deg):
     return np.mod(np.rad2deg(np.arctan2(-m[:, 1], m[:, 0])) + declination_deg, 360.0)
 
 
-_cal7 = magnetometer.calibrate(raw_calib, model="ellipsoid")
+_cal7 = magnetometer.from_ardupilot(params7)
 heading_flight = compass_heading(_cal7.apply(flight_mag), flight_acc, D_BEIJING_DEG)
 ''',
     },
@@ -66,7 +66,7 @@ def compass_heading(m, f, declination_deg):
     return np.mod(np.rad2deg(np.arctan2(-mhy, mhx)) - declination_deg, 360.0)
 
 
-_cal7 = magnetometer.calibrate(raw_calib, model="ellipsoid")
+_cal7 = magnetometer.from_ardupilot(params7)
 heading_flight = compass_heading(_cal7.apply(flight_mag), flight_acc, D_BEIJING_DEG)
 ''',
     },

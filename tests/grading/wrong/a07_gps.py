@@ -84,7 +84,7 @@ def spp(e, iono=True, tropo=True, mask_deg=15.0):
         "07-t7-answer": '''
 n_sats7, pdop7, up_median7, up_spread7 = {}, {}, {}, {}
 for _s in SYSTEMS7:
-    _sol = gnss.single_point_positions(obs3, nav3, systems=_s)
+    _sol = tl.fixes[_s]
     _up = _sol.positions[:, 2] - tl.header_position[2]
     _up = _up[np.isfinite(_up)]
     n_sats7[_s] = float(np.median(_sol.n_sats))
