@@ -176,21 +176,29 @@ def main():
     print(f", RTKLIB rnx2rtkp {rtk:,.0f} epochs/s (whole process): {whole / rtk:.1f}×")
 
 
-def child_cpu_rate(cmd, n_items, repeat=3):
-    """Items per CPU second (user + system of the process and its children), best of ``repeat`` runs."""
+def _run_times(cmd, repeat, env=None):
+    """Wall and CPU seconds (user + system of the process) of ``repeat`` runs of ``cmd``, alternately timed."""
     import resource
 
-    best = np.inf
+    wall, cpu = [], []
     for _ in range(repeat):
         r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
-        subprocess.run(cmd, capture_output=True, check=True)
+        t0 = time.perf_counter()
+        subprocess.run(cmd, capture_output=True, check=True, env=env)
+        wall.append(time.perf_counter() - t0)
         r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
-        best = min(best, (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime))
-    return n_items / best
+        cpu.append((r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime))
+    return np.array(wall), np.array(cpu)
 
 
-def multi_gnss():
-    """RINEX 3 multi-GNSS SPP (TLSE, GEC) against rnx2rtkp as a whole process."""
+def _xyz_file(p):
+    """Times (text) and ECEF fixes of an ``xyz`` position file (RTKLIB's or ``python -m mcsensors.gnss spp``'s)."""
+    rows = [ln.split() for ln in Path(p).read_text().splitlines() if ln.strip() and not ln.startswith("%")]
+    return [" ".join(r[:2]) for r in rows], np.array([[float(v) for v in r[2:5]] for r in rows])
+
+
+def multi_gnss(repeat=7):
+    """RINEX 3 multi-GNSS SPP (TLSE, GEC) against rnx2rtkp as a whole process, CPU and wall time."""
     tl = datasets.load_tlse_2022()
     t0 = time.perf_counter()
     obs = gnss.read_rinex_obs(tl.obs)
@@ -199,6 +207,11 @@ def multi_gnss():
     nav = gnss.read_rinex_nav(tl.nav)
     t_nav = time.perf_counter() - t0
     M = len(obs.tow)
+    t0 = time.perf_counter()
+    span = obs.datetimes[[0, -1]] + np.array([-2, 2]).astype("timedelta64[h]") + np.array([-1, 1]).astype(
+        "timedelta64[m]")
+    gnss.read_rinex_nav(tl.nav, systems="GEC", window=tuple(span))
+    t_nav_w = time.perf_counter() - t0
     solved = best_rate(lambda: gnss.single_point_positions(obs, nav, systems="GEC", weights="ura"), M)
     whole = best_rate(lambda: gnss.single_point_positions(tl.obs, tl.nav, systems="GEC", weights="ura"), M,
                       repeat=3)
@@ -206,33 +219,55 @@ def multi_gnss():
     # An installed package runs from compiled bytecode; this machine sets PYTHONDONTWRITEBYTECODE, so
     # compile the library once (into the git-ignored __pycache__) as an installation would.
     import compileall
+    import os
 
     compileall.compile_dir(str(Path(lib) / "mcsensors"), quiet=1)
-    script = ("import sys; sys.path.insert(0, %r); from mcsensors import datasets, gnss; "
-              "tl = datasets.load_tlse_2022(); "
-              "gnss.single_point_positions(tl.obs, tl.nav, systems='GEC', weights='ura')" % lib)
-    ours_cmd = [sys.executable, "-c", script]
-    proc = best_rate(lambda: subprocess.run(ours_cmd, capture_output=True, check=True), M, repeat=3)
-    proc_cpu = child_cpu_rate(ours_cmd, M)
+    env = dict(os.environ, PYTHONPATH=lib)
     print(f"\nRINEX 3 multi-GNSS (TLSE, GPS + Galileo + BeiDou, {M} epochs): reading observations "
-          f"{t_obs * 1e3:.0f} ms, navigation (8.5 MB, zip) {t_nav * 1e3:.0f} ms (own readers)")
+          f"{t_obs * 1e3:.0f} ms, navigation (8.5 MB, zip) {t_nav * 1e3:.0f} ms in full, {t_nav_w * 1e3:.0f} ms "
+          f"for the records a fix can use (GEC, toe within the hour ± 2 h)")
     print(f"single_point_positions(systems='GEC'): {solved:,.0f} epochs/s once read; "
-          f"{whole:,.0f} epochs/s reading included; {proc:,.0f} epochs/s as a whole Python process")
+          f"{whole:,.0f} epochs/s reading included (in this process)")
     rnx2rtkp = shutil.which("rnx2rtkp")
     if rnx2rtkp is None:
         print("rnx2rtkp not installed (apt-get install rtklib) for RTKLIB's rate")
         return
     with tempfile.TemporaryDirectory() as tmp:
-        cmd = [rnx2rtkp, "-k", str(tl.source / "rtklib" / "spp_GEC.conf"), "-o", str(Path(tmp) / "out.pos"),
-               str(tl.obs), str(tl.nav)]
-        rtk = best_rate(lambda: subprocess.run(cmd, capture_output=True, check=True), M, repeat=3)
-        rtk_cpu = child_cpu_rate(cmd, M)
-    print(f"RTKLIB rnx2rtkp (same files, spp_GEC.conf, whole process): {rtk:,.0f} epochs/s")
-    print(f"ratio, ours / rnx2rtkp: reading included {whole / rtk:.1f}×, as a whole process {proc / rtk:.1f}×")
-    print(f"whole processes in CPU time (user + system, children included; steadier on a loaded machine): "
-          f"ours {proc_cpu:,.0f} epochs per CPU second, rnx2rtkp {rtk_cpu:,.0f}: {proc_cpu / rtk_cpu:.1f}×")
+        ours_out, rtk_out = Path(tmp) / "ours.pos", Path(tmp) / "rtklib.pos"
+        # the same files and options: single point, L1 / E1 / B1I, GEC, 15° mask, broadcast orbits and
+        # ionosphere, Saastamoinen; RTKLIB's weighting (URA); both write their fixes to a file
+        ours_cmd = [sys.executable, "-m", "mcsensors.gnss", "spp", str(tl.obs), str(tl.nav), "--systems", "GEC",
+                    "--weights", "ura", "--mask", "15", "-o", str(ours_out)]
+        rtk_cmd = [rnx2rtkp, "-k", str(tl.source / "rtklib" / "spp_GEC.conf"), "-o", str(rtk_out),
+                   str(tl.obs), str(tl.nav)]
+        for _ in range(2):                        # warm the file cache and both programs
+            subprocess.run(ours_cmd, capture_output=True, check=True, env=env)
+            subprocess.run(rtk_cmd, capture_output=True, check=True)
+        walls, cpus = {"ours": [], "rtk": []}, {"ours": [], "rtk": []}
+        for _ in range(repeat):                   # alternate, so that both see the same machine load
+            for name, cmd, e in (("ours", ours_cmd, env), ("rtk", rtk_cmd, None)):
+                w, c = _run_times(cmd, 1, e)
+                walls[name].append(w[0])
+                cpus[name].append(c[0])
+        t_ours, x_ours = _xyz_file(ours_out)
+        t_rtk, x_rtk = _xyz_file(rtk_out)
+    common = sorted(set(t_ours) & set(t_rtk))
+    d = np.linalg.norm(x_ours[[t_ours.index(t) for t in common]] - x_rtk[[t_rtk.index(t) for t in common]], axis=1)
+    w_o, w_r, c_o, c_r = (np.array(v) for v in (walls["ours"], walls["rtk"], cpus["ours"], cpus["rtk"]))
+    print(f"whole processes, {repeat} runs each, alternating (python -m mcsensors.gnss spp … -o FILE against "
+          f"rnx2rtkp -k spp_GEC.conf -o FILE, same files):")
+    print(f"| {'':32s} | {'ours':>15s} | {'rnx2rtkp':>15s} | {'ratio':>13s} |")
+    print(f"|{'-' * 34}|{'-' * 17}|{'-' * 17}|{'-' * 15}|")
+    for what, a, b in (("wall time, best (s)", w_o.min(), w_r.min()), ("wall time, median (s)", np.median(w_o), np.median(w_r)),
+                       ("CPU time, best (s)", c_o.min(), c_r.min()), ("CPU time, median (s)", np.median(c_o), np.median(c_r))):
+        print(f"| {what:32s} | {a:15.3f} | {b:15.3f} | {b / a:12.2f}× |")
+    print(f"as epochs per second (best wall): ours {M / w_o.min():,.0f}, rnx2rtkp {M / w_r.min():,.0f}; per CPU "
+          f"second (best): ours {M / c_o.min():,.0f}, rnx2rtkp {M / c_r.min():,.0f} (ratio > 1: ours ahead)")
+    print(f"both programs' fixes: {len(t_ours)} and {len(t_rtk)} epochs, {len(common)} in common, 3-D difference "
+          f"median {np.median(d):.2f} m, max {d.max():.2f} m; load average {os.getloadavg()[0]:.1f}")
 
 
 if __name__ == "__main__":
-    main()
+    if "--multi-gnss" not in sys.argv[1:]:       # (--multi-gnss: only the RINEX 3 comparison)
+        main()
     multi_gnss()

@@ -511,16 +511,35 @@ class BroadcastEphemerides:
         return float(self.toe.min()), float(self.toe.max())
 
 
-def read_nav(path) -> BroadcastEphemerides:
+def read_nav(path, *, systems: str | None = None, window=None) -> BroadcastEphemerides:
     """Read a navigation file: RINEX 2 GPS (with georinex) or RINEX 3/4 mixed (GPS, BeiDou, Galileo; own reader).
 
     GLONASS, SBAS, QZSS and NavIC records of mixed files are skipped (GLONASS
     broadcasts a state vector, not Keplerian elements).
 
+    Parameters
+    ----------
+    path : path
+    systems : str, optional
+        Keep only the records of these systems (``"G"``, ``"GC"``, ``"GEC"``, …); default all.
+    window : (start, end), optional
+        Keep only the records whose reference time ``toe`` (GPS time) lies in this closed
+        interval; ``start`` and ``end`` are anything :class:`numpy.datetime64` takes
+        (``"2022-01-01T00:00"``, ``datetime.datetime``). Default: every record.
+
+    The records left out are recognised by their epoch line, system letter and toe
+    field, and their other 29 numbers are never converted: a day's mixed file is read
+    several times faster for an hour of observations. Kept records are the same
+    numbers as in a full read, on the same GPS week ``week`` (that of the whole
+    file), so fixes computed from them are identical as long as the window covers every
+    ``toe`` the fix may use (:func:`mcsensors.gnss.prepare_epochs` reads with the
+    observations' span widened by the two hours an ephemeris is used for).
+
     Raises
     ------
     ValueError
-        If it cannot be read or it holds no GPS (RINEX 2) or no GPS/BeiDou/Galileo ephemeris.
+        If it cannot be read or it holds no GPS (RINEX 2) or no GPS/BeiDou/Galileo ephemeris
+        (within ``window``, of ``systems``); if ``systems`` or ``window`` is not valid.
 
     Examples
     --------
@@ -529,6 +548,7 @@ def read_nav(path) -> BroadcastEphemerides:
     >>> len(nav), nav.week, nav.alpha.tolist()
     (162, 1316, [1.118e-08, 1.49e-08, -5.96e-08, -5.96e-08])
     """
+    systems, window = _nav_selection(systems, window)
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"RINEX navigation file {path} does not exist")
@@ -538,7 +558,7 @@ def read_nav(path) -> BroadcastEphemerides:
         if head[20:21] != "N":
             raise ValueError(f"{path} is RINEX {head[:9].strip()} type {head[20:21]!r}, not a navigation file "
                              "(type 'N')")
-        return _read_nav3(path, raw)
+        return _read_nav3(path, raw, systems, window)
     text = raw.decode("ascii", errors="replace")
     if "RINEX VERSION" not in head or not head[:9].strip().startswith("2") or head[20:21] not in ("N", "G"):
         raise ValueError(f"{path} is not a RINEX 2 GPS navigation file (type 'N' in the first line)")
@@ -580,13 +600,82 @@ def read_nav(path) -> BroadcastEphemerides:
     order = np.lexsort((toe, np.array([int(svs[s][1:]) for s in si])))
     prn = np.array([int(svs[s][1:]) for s in si])[order]
     g = {k: v[order] for k, v in col.items()}
-    return BroadcastEphemerides(
+    nav = BroadcastEphemerides(
         path=path, prn=prn, week=week0, toc=toc[order], toe=toe[order], toe_sow=g["Toe"],
         af0=g["SVclockBias"], af1=g["SVclockDrift"], af2=g["SVclockDriftRate"], iode=g["IODE"],
         crs=g["Crs"], dn=g["DeltaN"], m0=g["M0"], cuc=g["Cuc"], e=g["Eccentricity"], cus=g["Cus"],
         sqrt_a=g["sqrtA"], cic=g["Cic"], omega0=g["Omega0"], cis=g["Cis"], i0=g["Io"], crc=g["Crc"],
         omega=g["omega"], omega_dot=g["OmegaDot"], idot=g["IDOT"], tgd=g["TGD"], health=g["health"],
         sv_accuracy=g["SVacc"], alpha=iono[:4].copy(), beta=iono[4:].copy())
+    if systems is None and window is None:
+        return nav
+    keep = _keep_records(nav.system, nav.toe, week0, systems, window)
+    if not keep.any():
+        raise ValueError(_no_records_message(path, systems, window))
+    return _subset_records(nav, keep)
+
+
+#: The per-record arrays of :class:`BroadcastEphemerides`.
+_PER_RECORD = ("prn", "toc", "toe", "toe_sow", "af0", "af1", "af2", "iode", "crs", "dn", "m0", "cuc", "e", "cus",
+               "sqrt_a", "cic", "omega0", "cis", "i0", "crc", "omega", "omega_dot", "idot", "tgd", "health",
+               "sv_accuracy", "sat", "system", "tgd2", "data_source")
+
+
+def _subset_records(nav: BroadcastEphemerides, keep) -> BroadcastEphemerides:
+    """The records ``keep`` (mask or indices) of ``nav``, in their order; week and header values kept."""
+    import dataclasses
+
+    return dataclasses.replace(nav, **{k: getattr(nav, k)[keep] for k in _PER_RECORD})
+
+
+def _nav_selection(systems, window):
+    """``read_nav``'s ``systems`` and ``window``, checked: (letters or None, (start, end) datetime64[ns] or None)."""
+    if systems is not None:
+        if not isinstance(systems, str) or not systems.strip():
+            raise ValueError(f"systems must be a string of system letters such as 'G', 'GC' or 'GEC', got {systems!r}")
+        systems = "".join(dict.fromkeys(systems.strip().upper()))
+        bad = [c for c in systems if c not in _KEPLER_SYSTEMS]
+        if bad:
+            raise ValueError(f"systems {bad} have no Keplerian records to read: use G (GPS), C (BeiDou) and "
+                             f"E (Galileo), e.g. systems='GEC'")
+    if window is not None:
+        example = "window=('2022-01-01T00:00', '2022-01-01T01:00') (GPS time)"
+        if isinstance(window, (str, bytes)) or not hasattr(window, "__len__") or len(window) != 2:
+            raise ValueError(f"window must be a pair (start, end), e.g. {example}; got {window!r}")
+        ends = []
+        for t in window:
+            if not isinstance(t, (str, _dt.date, np.datetime64)):
+                raise ValueError(f"window times must be dates and times (str, datetime or numpy.datetime64), "
+                                 f"e.g. {example}; got {t!r}")
+            try:
+                ends.append(np.datetime64(t, "ns"))
+            except (TypeError, ValueError) as e:
+                raise ValueError(f"window time {t!r} is not a date and time ({e}); e.g. {example}") from None
+        if np.isnat(ends[0]) or np.isnat(ends[1]) or ends[1] < ends[0]:
+            raise ValueError(f"window {window!r}: start and end must be times and the end not before the start, "
+                             f"e.g. {example}")
+        window = tuple(ends)
+    return systems, window
+
+
+def _keep_records(system, toe, week0, systems, window) -> np.ndarray:
+    """Mask of the records of ``systems`` whose toe (s of GPS week ``week0``) is within ``window``."""
+    keep = np.ones(len(system), bool) if systems is None else np.isin(system, list(systems))
+    if window is not None:
+        gps0 = np.datetime64("1980-01-06T00:00:00", "ns") + np.timedelta64(int(week0) * 7, "D")
+        lo, hi = ((w - gps0).astype("int64") / 1e9 for w in window)
+        keep &= (toe >= lo) & (toe <= hi)
+    return keep
+
+
+def _no_records_message(path, systems, window) -> str:
+    what = ", ".join(_SYSTEM_NAMES[c] for c in systems) if systems else "GPS, BeiDou or Galileo"
+    when = f" with toe from {window[0]} to {window[1]} GPST" if window is not None else ""
+    return (f"{path} holds no {what} ephemeris{when}; pass the systems and times of the observations "
+            f"(or no systems/window to read every record)")
+
+
+_SYSTEM_NAMES = {"G": "GPS", "C": "BeiDou", "E": "Galileo"}
 
 
 def _f(text: str) -> float:
@@ -598,8 +687,12 @@ _HOURS = "ABCDEFGHIJKLMNOPQRSTUVWX"
 _RECORD3 = re.compile(r"^[GCE][ 0-9][0-9] [12][0-9]{3} ", re.MULTILINE)
 
 
-def _read_nav3(path: Path, raw: bytes) -> BroadcastEphemerides:
-    """RINEX 3.0x / 4.0x navigation file: the Keplerian records of GPS, BeiDou and Galileo."""
+def _read_nav3(path: Path, raw: bytes, systems=None, window=None) -> BroadcastEphemerides:
+    """RINEX 3.0x / 4.0x navigation file: the Keplerian records of GPS, BeiDou and Galileo.
+
+    ``systems``, ``window``: checked by :func:`_nav_selection`; records outside them are
+    dropped before their numbers are converted.
+    """
     hdr_end = raw.find(b"END OF HEADER")
     fast = None
     if raw[:9].strip().startswith(b"3") and hdr_end > 0:
@@ -688,34 +781,51 @@ def _read_nav3(path: Path, raw: bytes) -> BroadcastEphemerides:
         else:
             i += 1
     if fast is not None:
-        sat, cal, fields = fast
+        sat, cal, table, starts = fast
+
+        def fields_of(idx):
+            return _fast_fields(table, starts[idx])
+
+        def field_of(idx, k):
+            # field k of the records: line (k + 1) // 4, column 4 + 19 × ((k + 1) % 4)
+            ln, c = (k + 1) // 4, 4 + 19 * ((k + 1) % 4)
+            return np.ascontiguousarray(table[starts[idx] + ln, c:c + 19]).tobytes()
     else:
         recs = [r for r in recs if r is not None]
         sat = np.array([r[0] for r in recs], dtype="<U3")
         cal = np.array([r[1] for r in recs], dtype=int).reshape(-1, 6)
-        fields = "".join(r[2] for r in recs).encode("ascii", "replace")
+        all_fields = np.frombuffer("".join(r[2] for r in recs).encode("ascii", "replace"), dtype="S589")
+
+        def fields_of(idx):
+            return all_fields[idx].tobytes()
+
+        def field_of(idx, k):
+            return all_fields[idx].view("S19").reshape(-1, 31)[:, k].tobytes()
     if len(sat) == 0:
         raise ValueError(f"{path} holds no GPS, BeiDou or Galileo ephemeris")
-    system = np.array([s_[0] for s_ in sat], dtype="<U1")
-    # all values at once: 31 fixed-width fields of 19 characters per record
-    fields = fields.replace(b"D", b"E").replace(b"d", b"e")
-    raw = np.char.strip(np.frombuffer(fields, dtype="S19"))
-    try:
-        v = np.where(raw == b"", b"nan", raw).astype(float).reshape(len(sat), 31)
-    except ValueError as e:
-        raise ValueError(f"{path}: a navigation record holds a field that is not a number ({e})") from None
-    # the record's epoch (toc) in its system's time, as GPS time
+    system = sat.astype("<U1")
+    # the record's epoch (toc) in its system's time; the week the times count from is the whole file's
     days = _days_since_gps_epoch(cal[:, 0], cal[:, 1], cal[:, 2])
     secs = cal[:, 3] * 3600.0 + cal[:, 4] * 60.0 + cal[:, 5]
-    bds = system == "C"
-    week_sys = v[:, 21].astype(int)
-    week_gps = np.where(bds, week_sys + BDT_WEEK_OFFSET, week_sys)
     week0 = int((days // 7).min())
-    toc = (days - 7 * week0) * 86400.0 + secs - np.where(bds, BDT_MINUS_GPST, 0.0)
-    toe = v[:, 11] + (week_gps - week0) * SECONDS_PER_WEEK - np.where(bds, BDT_MINUS_GPST, 0.0)
-    toe = np.where(toe - toc > SECONDS_PER_WEEK / 2, toe - SECONDS_PER_WEEK, toe)
-    toe = np.where(toc - toe > SECONDS_PER_WEEK / 2, toe + SECONDS_PER_WEEK, toe)
-    prn = np.array([int(s_[1:]) for s_ in sat])
+    if systems is not None or window is not None:
+        keep = np.ones(len(sat), bool) if systems is None else np.isin(system, list(systems))
+        if window is not None and keep.any():
+            # only toe (field 11) and the week (field 21) of the candidates are converted to decide
+            k = np.flatnonzero(keep)
+            toe_sow, week_f = (_numbers(path, field_of(k, f)) for f in (11, 21))
+            _, toe = _toc_toe(system[k], days[k], secs[k], toe_sow, week_f, week0)
+            keep[k] = _keep_records(system[k], toe, week0, None, window)
+        idx = np.flatnonzero(keep)
+        if idx.size == 0:
+            raise ValueError(_no_records_message(path, systems, window))
+        sat, system, days, secs = sat[idx], system[idx], days[idx], secs[idx]
+    else:
+        idx = slice(None)
+    # all values at once: 31 fixed-width fields of 19 characters per record
+    v = _numbers(path, fields_of(idx)).reshape(len(sat), 31)
+    toc, toe = _toc_toe(system, days, secs, v[:, 11], v[:, 21], week0)
+    prn = (np.ascontiguousarray(sat, dtype="<U3").view(np.uint32).reshape(-1, 3)[:, 1:].astype(int) - 48) @ [10, 1]
     order = np.lexsort((toe, prn, system))
     v, sat, system, prn, toc, toe = v[order], sat[order], system[order], prn[order], toc[order], toe[order]
     src = np.where(system == "E", np.nan_to_num(v[:, 20]), 0).astype(int)
@@ -740,11 +850,42 @@ def _days_since_gps_epoch(year, month, day) -> np.ndarray:
     return (d - np.datetime64("1980-01-06", "D")).astype(int)
 
 
+def _numbers(path, fields: bytes) -> np.ndarray:
+    """Fixed-width RINEX numbers (19 characters each, ``D`` or ``E`` exponents, blank: NaN) as floats."""
+    fields = fields.replace(b"D", b"E").replace(b"d", b"e")
+    raw = np.char.strip(np.frombuffer(fields, dtype="S19"))
+    try:
+        return np.where(raw == b"", b"nan", raw).astype(float)
+    except ValueError as e:
+        raise ValueError(f"{path}: a navigation record holds a field that is not a number ({e})") from None
+
+
+def _toc_toe(system, days, secs, toe_sow, week_field, week0):
+    """toc and toe in GPS seconds of GPS week ``week0`` (BeiDou's converted from BDT)."""
+    bds = system == "C"
+    with np.errstate(invalid="ignore"):
+        week_sys = week_field.astype(int)
+    week_gps = np.where(bds, week_sys + BDT_WEEK_OFFSET, week_sys)
+    toc = (days - 7 * week0) * 86400.0 + secs - np.where(bds, BDT_MINUS_GPST, 0.0)
+    toe = toe_sow + (week_gps - week0) * SECONDS_PER_WEEK - np.where(bds, BDT_MINUS_GPST, 0.0)
+    toe = np.where(toe - toc > SECONDS_PER_WEEK / 2, toe - SECONDS_PER_WEEK, toe)
+    toe = np.where(toc - toe > SECONDS_PER_WEEK / 2, toe + SECONDS_PER_WEEK, toe)
+    return toc, toe
+
+
+def _fast_fields(table: np.ndarray, starts: np.ndarray) -> bytes:
+    """The 31 value fields (589 characters) of the records starting at lines ``starts`` of ``table``."""
+    rows = np.concatenate([table[starts, 23:80],
+                           table[starts[:, None] + np.arange(1, 8)[None, :], 4:80].reshape(len(starts), -1)], axis=1)
+    return np.ascontiguousarray(rows).tobytes()
+
+
 def _fast_records3(raw: bytes, start: int):
     """GPS/BeiDou/Galileo records of a RINEX 3 navigation body whose lines are all 80 characters, at once.
 
-    Returns (sats, calendar epochs (K, 6), the records' value fields as bytes) or None when the
-    lines are not uniform (then the record-by-record path reads the file).
+    Returns (sats, calendar epochs (K, 6), the body as a (lines, 81) byte table, the first line
+    of each record) or None when the lines are not uniform (then the record-by-record path reads
+    the file). :func:`_fast_fields` takes the value fields of chosen records from the table.
     """
     body = raw[start:]
     if body.endswith(b"\n"):
@@ -769,9 +910,7 @@ def _fast_records3(raw: bytes, start: int):
     sats = sats.view("S3").ravel().astype("<U3")
     cal = np.stack([head[:, k:k + w].copy().view(f"S{w}").ravel().astype(int)
                     for k, w in ((4, 4), (9, 2), (12, 2), (15, 2), (18, 2), (21, 2))], axis=1)
-    rows = np.concatenate([head[:, 23:80], a[starts[:, None] + np.arange(1, 8)[None, :], 4:80].reshape(len(starts), -1)],
-                          axis=1)
-    return sats, cal, np.ascontiguousarray(rows).tobytes()
+    return sats, cal, a, starts
 
 
 def _nav_record(block: list):

@@ -958,12 +958,23 @@ def read_rinex_obs(path) -> RinexObservations:
     return _read_obs(path)
 
 
-def read_rinex_nav(path) -> BroadcastEphemerides:
+def read_rinex_nav(path, *, systems: str | None = None, window=None) -> BroadcastEphemerides:
     """Read a navigation file: broadcast ephemerides and ionosphere coefficients.
 
     RINEX 2 GPS files with georinex; RINEX 3/4 mixed files (GPS, BeiDou, Galileo
     records; GPSA/GPSB, BDSA/BDSB, GAL coefficients) with the course's own reader,
     times converted to GPS time (BeiDou: BDT + 14 s).
+
+    Parameters
+    ----------
+    path : path
+    systems : str, optional
+        Only the records of these systems (``"GEC"``, …); default every one.
+    window : (start, end), optional
+        Only the records whose ``toe`` (GPS time) is in ``[start, end]``
+        (``numpy.datetime64`` or ISO strings); default every record. The others are
+        skipped by their epoch line before their numbers are converted (see
+        :func:`mcsensors._rinex.read_nav`); the kept ones are exactly those of a full read.
 
     Returns
     -------
@@ -980,8 +991,12 @@ def read_rinex_nav(path) -> BroadcastEphemerides:
     >>> mixed = read_rinex_nav(datasets.load_tlse_2022().nav)
     >>> sorted(set(mixed.system.tolist())), mixed.bds_alpha.tolist()
     (['C', 'E', 'G'], [1.4901e-08, 7.4506e-09, -4.1723e-07, 7.1526e-07])
+    >>> hour = read_rinex_nav(datasets.load_tlse_2022().nav, systems="GC",
+    ...                       window=("2021-12-31T22:00", "2022-01-01T03:00"))
+    >>> len(mixed), len(hour), sorted(set(hour.system.tolist())), hour.week == mixed.week
+    (7153, 199, ['C', 'G'], True)
     """
-    return _read_nav(path)
+    return _read_nav(path, systems=systems, window=window)
 
 
 def read_sp3(path) -> PreciseOrbits:
@@ -1601,6 +1616,24 @@ def _as_nav(nav) -> BroadcastEphemerides:
     return nav if isinstance(nav, BroadcastEphemerides) else read_rinex_nav(nav)
 
 
+def _nav_for(nav, obs: RinexObservations, systems: str) -> tuple[BroadcastEphemerides, bool]:
+    """The navigation data a fix of ``obs`` can use, and whether only part of the file was read.
+
+    From a path, only the records of ``systems`` whose toe is within ``_MAX_DTOE`` of an
+    epoch (and a minute more, against rounding) are read: :func:`_select_ephemeris`
+    never takes another, so the fixes are those of a full read. If that leaves nothing
+    (a file of another day), the whole file is read, for the error that says so.
+    """
+    if isinstance(nav, BroadcastEphemerides):
+        return nav, False
+    t = obs.datetimes
+    pad = np.timedelta64(int(_MAX_DTOE) + 60, "s")
+    try:
+        return _read_nav(nav, systems=systems, window=(t.min() - pad, t.max() + pad)), True
+    except ValueError:
+        return read_rinex_nav(nav), False
+
+
 def _fmt_week_tow(week, tow):
     t = np.datetime64("1980-01-06T00:00:00", "s") + np.timedelta64(int(week) * 7, "D") \
         + np.timedelta64(int(round(float(tow))), "s")
@@ -1682,9 +1715,10 @@ def prepare_epochs(obs, nav, *, code=None, systems: str | None = None) -> EpochD
     ({'G': 'C1C', 'C': 'C2I'}, (120, 23))
     """
     obs = _as_obs(obs)
-    nav = _as_nav(nav)
     systems = _parse_systems(systems, obs)
     codes = _resolve_codes(code, systems, obs)
+    nav_arg = nav
+    nav, partial = _nav_for(nav, obs, systems)
     cols = np.flatnonzero(np.isin(obs.systems, list(systems)))
     sats = obs.sats[cols]
     sys_s = obs.systems[cols]
@@ -1711,6 +1745,8 @@ def prepare_epochs(obs, nav, *, code=None, systems: str | None = None) -> EpochD
         gd_fld[here] = fld or ""
     ok = idx >= 0
     if not ok.any():
+        if partial:
+            nav = read_rinex_nav(nav_arg)          # (the whole file's time span for the message)
         first = _fmt_week_tow(obs.week, obs.tow[0])
         lo, hi = nav.time_span
         raise ValueError(
@@ -2337,3 +2373,69 @@ def measure(t, p, grade="C/A", *, rng: np.random.Generator, bias0=None, rate_hz:
     # white_noise takes a density: per-sample std = density / sqrt(dt)
     n_p = noise.white_noise(len(tg), np.asarray(g.noise_std) * np.sqrt(dt), dt, rng=rng)
     return Measurement(t=tg, p_gps=pt + bias + n_p, p_true=pt, bias=bias, grade=g)
+
+
+# ---- command line ----------------------------------------------------------------------------------------
+
+def _format_positions(sol: PositionSolutions, header: str) -> str:
+    """Fixes as text, one line per epoch with a fix, in the layout of RTKLIB's ``xyz`` output (GPST)."""
+    t = np.datetime64("1980-01-06T00:00:00", "ns") + np.timedelta64(int(sol.week) * 7, "D") \
+        + np.round(sol.times * 1e9).astype("int64").astype("timedelta64[ns]")
+    stamps = np.datetime_as_string(t, unit="ms")
+    ok = np.isfinite(sol.positions[:, 0])
+    lines = [f"% {header}",
+             f"% {'GPST':<23s} {'x-ecef(m)':>14s} {'y-ecef(m)':>14s} {'z-ecef(m)':>14s} {'ns':>3s} {'pdop':>6s}"]
+    for m in np.flatnonzero(ok):
+        x, y, z = sol.positions[m]
+        lines.append(f"{stamps[m].replace('-', '/').replace('T', ' ')} {x:14.4f} {y:14.4f} {z:14.4f} "
+                     f"{int(sol.n_sats[m]):3d} {sol.dop.pdop[m]:6.2f}")
+    return "\n".join(lines) + "\n"
+
+
+def _main(argv=None) -> int:
+    """``python -m mcsensors.gnss spp OBS NAV [--systems GEC] …``: the fixes of a RINEX file, as a program.
+
+    The whole-process counterpart of RTKLIB's ``rnx2rtkp`` (``benchmarks/bench_gnss.py`` times
+    the two on the same files): reads the files, runs :func:`single_point_positions` and
+    writes one line per epoch (standard output, or ``-o FILE``). Returns the exit status
+    (2 with the message on standard error when the input is refused).
+    """
+    import argparse
+    import sys
+
+    ap = argparse.ArgumentParser(prog="python -m mcsensors.gnss",
+                                 description="Single-point positioning of RINEX files (mcsensors.gnss).")
+    sub = ap.add_subparsers(dest="command", required=True)
+    spp = sub.add_parser("spp", help="single-point positions of every epoch of an observation file")
+    spp.add_argument("obs", help="RINEX observation file (2.1x, 3.0x, 4.0x; plain, gzip, zip, Hatanaka)")
+    spp.add_argument("nav", help="RINEX navigation file of the same day")
+    spp.add_argument("--systems", default="G", help="systems to use: G, C, E, GC, GEC, … (default G)")
+    spp.add_argument("--weights", choices=("elevation", "ura", "none"), default="elevation",
+                     help="weighting (default elevation; ura: also the broadcast accuracy, as RTKLIB)")
+    spp.add_argument("--mask", type=float, default=15.0, help="elevation mask in degrees (default 15)")
+    spp.add_argument("--no-iono", action="store_true", help="no broadcast ionosphere correction")
+    spp.add_argument("--no-tropo", action="store_true", help="no Saastamoinen troposphere correction")
+    spp.add_argument("--raim", action="store_true", help="exclude one faulty satellite per epoch (χ² test)")
+    spp.add_argument("-o", "--output", help="write the fixes to this file (default: standard output)")
+    args = ap.parse_args(argv)
+    weights = None if args.weights == "none" else args.weights
+    try:
+        sol = single_point_positions(args.obs, args.nav, systems=args.systems, weights=weights,
+                                     elevation_mask_deg=args.mask, iono=not args.no_iono,
+                                     tropo=not args.no_tropo, raim=args.raim)
+    except (ValueError, FileNotFoundError) as e:
+        print(f"python -m mcsensors.gnss spp: {e}", file=sys.stderr)
+        return 2
+    header = (f"mcsensors.gnss spp {Path(args.obs).name} {Path(args.nav).name}: station {sol.station}, "
+              f"systems {sol.system_order}, weights {args.weights}, mask {args.mask:g} deg, "
+              f"iono {not args.no_iono}, tropo {not args.no_tropo}, raim {args.raim}")
+    text = _format_positions(sol, header)
+    if args.output:
+        Path(args.output).write_text(text)
+    else:
+        sys.stdout.write(text)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(_main())

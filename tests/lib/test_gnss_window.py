@@ -1,0 +1,154 @@
+"""Reading only the navigation records a fix can use (``read_rinex_nav(systems=, window=)``) and the
+whole-process entry point ``python -m mcsensors.gnss spp`` (what ``benchmarks/bench_gnss.py`` times
+against RTKLIB's rnx2rtkp)."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mcsensors import _rinex, datasets, gnss
+
+TL = datasets.load_tlse_2022()
+DS = datasets.load_geonet_2005()
+HOUR = ("2021-12-31T22:00", "2022-01-01T03:00")      # the TLSE hour, widened by the 2 h an ephemeris is used for
+
+
+@pytest.fixture(scope="module")
+def obs3():
+    return gnss.read_rinex_obs(TL.obs)
+
+
+@pytest.fixture(scope="module")
+def nav3():
+    return gnss.read_rinex_nav(TL.nav)
+
+
+def _gps_seconds(nav, t):
+    """A time as seconds of the navigation data's GPS week."""
+    t0 = np.datetime64("1980-01-06T00:00:00", "ns") + np.timedelta64(nav.week * 7, "D")
+    return (np.datetime64(t, "ns") - t0).astype("int64") / 1e9
+
+
+def _assert_same_records(part, full, keep):
+    assert part.week == full.week and len(part) == int(keep.sum()) > 0
+    for name in _rinex._PER_RECORD:
+        a, b = getattr(part, name), getattr(full, name)[keep]
+        assert a.dtype == b.dtype and np.array_equal(a, b, equal_nan=a.dtype.kind == "f"), name
+    for name in ("alpha", "beta", "bds_alpha", "bds_beta", "bds_iono_hourly", "gal_ai"):
+        assert np.array_equal(getattr(part, name), getattr(full, name), equal_nan=True), name
+
+
+def test_window_and_systems_keep_exactly_those_records_of_a_full_read(nav3):
+    part = gnss.read_rinex_nav(TL.nav, systems="ge", window=HOUR)
+    lo, hi = (_gps_seconds(nav3, t) for t in HOUR)
+    keep = np.isin(nav3.system, ["G", "E"]) & (nav3.toe >= lo) & (nav3.toe <= hi)
+    _assert_same_records(part, nav3, keep)
+    assert len(part) < len(nav3) / 4                  # most of the day's file is never converted
+    only_c = gnss.read_rinex_nav(TL.nav, systems="C")
+    _assert_same_records(only_c, nav3, nav3.system == "C")
+    window_only = gnss.read_rinex_nav(TL.nav, window=(np.datetime64(HOUR[0]), np.datetime64(HOUR[1])))
+    _assert_same_records(window_only, nav3, (nav3.toe >= lo) & (nav3.toe <= hi))
+
+
+def test_record_by_record_path_filters_the_same(tmp_path, nav3):
+    """Lines of uneven length (trailing blanks stripped) take the slower reader; it filters alike."""
+    text = _rinex.read_text(TL.nav)
+    head, _, body = text.partition("END OF HEADER")
+    p = tmp_path / "BRDC_stripped.rnx"
+    p.write_text(head + "END OF HEADER" + "\n".join(ln.rstrip() for ln in body.split("\n")))
+    stripped = gnss.read_rinex_nav(p, systems="GC", window=HOUR)
+    fast = gnss.read_rinex_nav(TL.nav, systems="GC", window=HOUR)
+    for name in _rinex._PER_RECORD:
+        a, b = getattr(stripped, name), getattr(fast, name)
+        assert np.array_equal(a, b, equal_nan=a.dtype.kind == "f"), name
+
+
+def test_rinex2_navigation_file_filters_alike():
+    full = gnss.read_rinex_nav(DS.nav["0759"])
+    t = ("2005-04-02T00:00", "2005-04-02T02:00")
+    part = gnss.read_rinex_nav(DS.nav["0759"], systems="G", window=t)
+    lo, hi = (_gps_seconds(full, x) for x in t)
+    _assert_same_records(part, full, (full.toe >= lo) & (full.toe <= hi))
+    with pytest.raises(ValueError, match="holds no BeiDou ephemeris"):
+        gnss.read_rinex_nav(DS.nav["0759"], systems="C")
+
+
+@pytest.mark.parametrize("systems", ["G", "C", "E", "GC", "GEC"])
+def test_fixes_from_the_files_are_those_of_a_full_read(obs3, nav3, systems):
+    """single_point_positions given paths reads only the records in the observations' window: same fixes."""
+    a = gnss.single_point_positions(TL.obs, TL.nav, systems=systems, weights="ura", raim=True)
+    b = gnss.single_point_positions(obs3, nav3, systems=systems, weights="ura", raim=True)
+    assert np.isfinite(a.positions).all()
+    for name in ("positions", "clock_bias", "isb", "n_sats", "used", "residuals", "elevation", "chi2"):
+        assert np.array_equal(getattr(a, name), getattr(b, name), equal_nan=True), name
+    assert np.array_equal(a.dop.as_array(), b.dop.as_array(), equal_nan=True)
+    assert a.raim_excluded == b.raim_excluded
+
+
+def test_fixes_from_rinex2_files_are_unchanged():
+    a = gnss.single_point_positions(DS.obs["0759"], DS.nav["0759"])
+    b = gnss.single_point_positions(gnss.read_rinex_obs(DS.obs["0759"]), gnss.read_rinex_nav(DS.nav["0759"]))
+    assert np.array_equal(a.positions, b.positions, equal_nan=True)
+    assert np.isfinite(a.positions).sum() > 300
+
+
+def test_window_outside_the_file_and_a_file_of_another_day(tmp_path, nav3):
+    with pytest.raises(ValueError, match="holds no GPS ephemeris with toe from 2022-01-03"):
+        gnss.read_rinex_nav(TL.nav, systems="G", window=("2022-01-03", "2022-01-04"))
+    # an observation file of another day: the message still names the navigation file's whole span
+    lines = DS.obs["0759"].read_text().splitlines()
+    moved = [ln.replace(" 05  4  2", " 05  4 12", 1) if ln.startswith(" 05  4  2") else ln for ln in lines]
+    p = tmp_path / "07591020.05o"
+    p.write_text("\n".join(moved) + "\n")
+    with pytest.raises(ValueError, match="covers 2005-04-0.*same day"):
+        gnss.single_point_positions(p, DS.nav["0759"])
+
+
+@pytest.mark.parametrize("kw, match", [
+    (dict(systems=5), "string of system letters"),
+    (dict(systems=""), "string of system letters"),
+    (dict(systems="GR"), r"\['R'\] have no Keplerian records"),
+    (dict(window="2022-01-01"), "pair"),
+    (dict(window=("2022-01-01",)), "pair"),
+    (dict(window=(0, 3600)), "dates and times"),
+    (dict(window=("2022-01-01", "yesterday")), "not a date and time"),
+    (dict(window=("2022-01-02", "2022-01-01")), "end not before the start"),
+])
+def test_bad_selection_arguments(kw, match):
+    with pytest.raises(ValueError, match=match):
+        gnss.read_rinex_nav(TL.nav, **kw)
+
+
+def _read_output(p: Path):
+    rows = [ln.split() for ln in p.read_text().splitlines() if not ln.startswith("%")]
+    return np.array([[float(v) for v in r[2:5]] for r in rows]), np.array([int(r[5]) for r in rows])
+
+
+def test_command_line_writes_the_fixes(tmp_path, obs3, nav3, capsys):
+    out = tmp_path / "tlse.pos"
+    assert gnss._main(["spp", str(TL.obs), str(TL.nav), "--systems", "GEC", "--weights", "ura", "-o", str(out)]) == 0
+    xyz, ns = _read_output(out)
+    sol = gnss.single_point_positions(obs3, nav3, systems="GEC", weights="ura")
+    assert xyz.shape == (120, 3) and np.abs(xyz - sol.positions).max() <= 5e-5
+    assert np.array_equal(ns, sol.n_sats)
+    first = out.read_text().splitlines()[2]
+    assert first.startswith("2022/01/01 00:00:00.000 ")
+    assert gnss._main(["spp", str(TL.obs), str(TL.nav), "--systems", "GR"]) == 2
+    assert "not supported" in capsys.readouterr().err
+
+
+def test_python_m_runs_as_a_program(tmp_path):
+    lib = str(Path(gnss.__file__).resolve().parents[1])
+    env = dict(os.environ, PYTHONPATH=lib + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    r = subprocess.run([sys.executable, "-m", "mcsensors.gnss", "spp", str(DS.obs["0759"]), str(DS.nav["0759"])],
+                       capture_output=True, text=True, env=env, check=True)
+    lines = r.stdout.splitlines()
+    assert lines[0].startswith("% mcsensors.gnss spp 07590920.05o") and len(lines) > 100
+    sol = gnss.single_point_positions(DS.obs["0759"], DS.nav["0759"])
+    assert np.isclose(float(lines[2].split()[2]), sol.positions[np.isfinite(sol.positions[:, 0])][0, 0], atol=1e-4)
