@@ -407,10 +407,9 @@ def _read_obs3(path: Path, lines: list, version: str) -> RinexObservations:
             continue
         k = len(types[sysc])
         # each observation: 14 characters of value, then the LLI and signal-strength flags
-        f = np.frombuffer("".join(texts).encode("ascii", "replace"), dtype="S16").reshape(len(ms), k)
-        f = np.char.strip(f.astype("S14"))
+        u = np.frombuffer("".join(texts).encode("ascii", "replace"), dtype=np.uint8).reshape(len(ms) * k, 16)
         try:
-            vals = np.where(f == b"", b"nan", f).astype(float)
+            vals = _f14_3(u[:, :14]).reshape(len(ms), k)
         except ValueError as e:
             raise ValueError(f"{path}: an observation of system {sysc} is not a number ({e})") from None
         cube[np.array(ms)[:, None], np.array([col[x] for x in ss])[:, None], np.array(slot[sysc])[None, :]] = vals
@@ -421,6 +420,18 @@ def _read_obs3(path: Path, lines: list, version: str) -> RinexObservations:
                              systems=np.array([s[0] for s in sats]),
                              obs_types_by_system={k: tuple(v) for k, v in types.items()}, version=version,
                              antenna_delta_hen=delta)
+
+
+def _f14_3(u: np.ndarray) -> np.ndarray:
+    """RINEX observation values (F14.3 fields as a (N, 14) byte table) as floats; blank fields NaN.
+
+    Only the fields that hold a value are converted (a third of a mixed file's are blank).
+    """
+    out = np.full(len(u), np.nan)
+    given = ~(u <= 32).all(axis=1)
+    # (numpy's conversion skips the blanks around a number, as float() does)
+    out[given] = np.ascontiguousarray(u[given]).view("S14").ravel().astype(float)
+    return out
 
 
 # ---- navigation -----------------------------------------------------------------------------
@@ -852,10 +863,10 @@ def _days_since_gps_epoch(year, month, day) -> np.ndarray:
 
 def _numbers(path, fields: bytes) -> np.ndarray:
     """Fixed-width RINEX numbers (19 characters each, ``D`` or ``E`` exponents, blank: NaN) as floats."""
-    fields = fields.replace(b"D", b"E").replace(b"d", b"e")
-    raw = np.char.strip(np.frombuffer(fields, dtype="S19"))
+    u = np.frombuffer(bytearray(fields.replace(b"D", b"E").replace(b"d", b"e")), dtype=np.uint8).reshape(-1, 19)
+    u[(u <= 32).all(axis=1), :3] = np.frombuffer(b"nan", np.uint8)        # blank: not given
     try:
-        return np.where(raw == b"", b"nan", raw).astype(float)
+        return u.view("S19").ravel().astype(float)     # (the conversion skips the blanks around a number)
     except ValueError as e:
         raise ValueError(f"{path}: a navigation record holds a field that is not a number ({e})") from None
 

@@ -48,6 +48,13 @@ import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
+if __name__ == "__main__":          # python -m mcsensors.gnss: a program of small least-squares problems
+    import os
+
+    # one BLAS thread: OpenBLAS would otherwise start a thread per core when numpy is imported
+    # (30-50 ms of CPU here), and none of these matrices is large enough to use them
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
 import numpy as np
 
 from ._rinex import (
@@ -1051,11 +1058,14 @@ def _select_ephemeris(nav: BroadcastEphemerides, prn, t, allowed=None) -> np.nda
     healthy = _healthy(nav)
     if allowed is not None:
         healthy = healthy & allowed
-    for p in np.unique(sat[ok]):
+    rows = np.flatnonzero(ok)
+    # satellites as small integers once, instead of comparing strings per satellite
+    names, which = np.unique(sat[rows], return_inverse=True)
+    for n_, p in enumerate(names):
         k = np.flatnonzero((nav.sat == p) & healthy)
         if k.size == 0:
             continue
-        sel = np.flatnonzero(ok & (sat == p))
+        sel = rows[which == n_]
         dt = np.abs(t[sel, None] - nav.toe[None, k])
         # nearest toe; on a tie the later record, as RTKLIB
         j = dt.shape[1] - 1 - np.argmin(dt[:, ::-1], axis=1)
@@ -1079,8 +1089,13 @@ def is_bds_geo(sat) -> np.ndarray:
     [True, False, False, True]
     """
     s = _sat_ids(sat)
-    num = np.array([int(x[1:]) for x in np.ravel(s)]).reshape(s.shape)
-    return (np.char.startswith(s, "C")) & ((num <= 5) | (num >= 59))
+    u = np.ascontiguousarray(s).view(np.uint32).reshape(s.shape + (3,))    # the characters' code points
+    digits = u[..., 1:] - 48
+    if (digits <= 9).all():                 # (unsigned: also catches characters below '0')
+        num = digits[..., 0].astype(int) * 10 + digits[..., 1]
+    else:                                   # identifiers not of the form 'C05'
+        num = np.array([int(x[1:]) for x in np.ravel(s)]).reshape(s.shape)
+    return (u[..., 0] == ord("C")) & ((num <= 5) | (num >= 59))
 
 
 def _kepler(nav: BroadcastEphemerides, idx: np.ndarray, t: np.ndarray, tgd=True):

@@ -152,3 +152,17 @@ def test_python_m_runs_as_a_program(tmp_path):
     assert lines[0].startswith("% mcsensors.gnss spp 07590920.05o") and len(lines) > 100
     sol = gnss.single_point_positions(DS.obs["0759"], DS.nav["0759"])
     assert np.isclose(float(lines[2].split()[2]), sol.positions[np.isfinite(sol.positions[:, 0])][0, 0], atol=1e-4)
+
+
+def test_number_conversion_is_that_of_float():
+    texts = ["  23456789.123", "        -0.500", "              ", "12345678901.12", "   -1234.567  "[:14], "1.5"]
+    u = np.frombuffer("".join(t.ljust(14) for t in texts).encode(), np.uint8).reshape(-1, 14)
+    got = _rinex._f14_3(u)
+    want = [float(t) if t.strip() else np.nan for t in texts]
+    assert np.array_equal(got, want, equal_nan=True)
+    nav = [" 5.184000000000D+05", "-1.862645149231e-09", " " * 19, " 1.000000000000d-01", "-0.000000000000E+00"]
+    v = _rinex._numbers("x", "".join(nav).encode())
+    assert np.array_equal(v, [5.184e5, -1.862645149231e-09, np.nan, 0.1, -0.0], equal_nan=True)
+    assert np.signbit(v[4])
+    with pytest.raises(ValueError, match="x: a navigation record holds a field that is not a number"):
+        _rinex._numbers("x", b" 5.18400000000XD+05")
