@@ -673,10 +673,15 @@ def _keep_records(system, toe, week0, systems, window) -> np.ndarray:
     """Mask of the records of ``systems`` whose toe (s of GPS week ``week0``) is within ``window``."""
     keep = np.ones(len(system), bool) if systems is None else np.isin(system, list(systems))
     if window is not None:
-        gps0 = np.datetime64("1980-01-06T00:00:00", "ns") + np.timedelta64(int(week0) * 7, "D")
-        lo, hi = ((w - gps0).astype("int64") / 1e9 for w in window)
+        lo, hi = _window_seconds(window, week0)
         keep &= (toe >= lo) & (toe <= hi)
     return keep
+
+
+def _window_seconds(window, week0):
+    """The window's ends in seconds of GPS week ``week0``."""
+    gps0 = np.datetime64("1980-01-06T00:00:00", "ns") + np.timedelta64(int(week0) * 7, "D")
+    return tuple((w - gps0).astype("int64") / 1e9 for w in window)
 
 
 def _no_records_message(path, systems, window) -> str:
@@ -822,11 +827,19 @@ def _read_nav3(path: Path, raw: bytes, systems=None, window=None) -> BroadcastEp
     if systems is not None or window is not None:
         keep = np.ones(len(sat), bool) if systems is None else np.isin(system, list(systems))
         if window is not None and keep.any():
-            # only toe (field 11) and the week (field 21) of the candidates are converted to decide
+            # Only toe (field 11) of the candidates is converted to decide, then the week (field 21)
+            # of those whose toe can fall in the window: toe is toe_sow (GPS time) plus whole weeks.
             k = np.flatnonzero(keep)
-            toe_sow, week_f = (_numbers(path, field_of(k, f)) for f in (11, 21))
+            toe_sow = _numbers(path, field_of(k, 11))
+            lo, hi = _window_seconds(window, week0)
+            if hi - lo < SECONDS_PER_WEEK - 1.0:
+                r = np.mod(toe_sow - np.where(system[k] == "C", BDT_MINUS_GPST, 0.0) - lo, SECONDS_PER_WEEK)
+                near = (r <= hi - lo + 1e-3) | (r >= SECONDS_PER_WEEK - 1e-3)
+                k, toe_sow = k[near], toe_sow[near]
+            week_f = _numbers(path, field_of(k, 21))
             _, toe = _toc_toe(system[k], days[k], secs[k], toe_sow, week_f, week0)
-            keep[k] = _keep_records(system[k], toe, week0, None, window)
+            keep[:] = False
+            keep[k] = (toe >= lo) & (toe <= hi)
         idx = np.flatnonzero(keep)
         if idx.size == 0:
             raise ValueError(_no_records_message(path, systems, window))
@@ -898,17 +911,20 @@ def _fast_records3(raw: bytes, start: int):
     of each record) or None when the lines are not uniform (then the record-by-record path reads
     the file). :func:`_fast_fields` takes the value fields of chosen records from the table.
     """
-    body = raw[start:]
-    if body.endswith(b"\n"):
-        body = body[:-1]
-    n = (len(body) + 1) // 81
-    if n == 0 or (len(body) + 1) % 81 or b"\r" in body[:200]:
+    size = len(raw) - start
+    if raw.endswith(b"\n"):
+        a = np.frombuffer(raw, dtype=np.uint8, offset=start)          # (no copy of the body)
+    else:
+        a = np.frombuffer(raw[start:] + b"\n", dtype=np.uint8)
+        size += 1
+    n = size // 81
+    if n == 0 or size % 81 or b"\r" in raw[start:start + 200]:
         return None
-    a = np.frombuffer(body + b"\n", dtype=np.uint8).reshape(n, 81)
+    a = a.reshape(n, 81)
     if not (a[:, 80] == 10).all():
         return None
     first = a[:, 0]
-    starts = np.flatnonzero(np.isin(first, np.frombuffer(b"GCE", np.uint8)))
+    starts = np.flatnonzero((first == ord("G")) | (first == ord("C")) | (first == ord("E")))
     if starts.size == 0:
         return None
     starts = starts[starts + 7 < n]
@@ -919,9 +935,17 @@ def _fast_records3(raw: bytes, start: int):
     sats = head[:, :3].copy()
     sats[sats == 32] = 48                                            # "G 5" -> "G05"
     sats = sats.view("S3").ravel().astype("<U3")
-    cal = np.stack([head[:, k:k + w].copy().view(f"S{w}").ravel().astype(int)
-                    for k, w in ((4, 4), (9, 2), (12, 2), (15, 2), (18, 2), (21, 2))], axis=1)
+    d = head[:, 4:23].astype(np.int64) - 48          # 'YYYY MM DD hh mm ss' as digits
+    if ((d[:, _EPOCH_DIGITS] >= 0) & (d[:, _EPOCH_DIGITS] <= 9)).all():
+        cal = np.stack([d[:, 0] * 1000 + d[:, 1] * 100 + d[:, 2] * 10 + d[:, 3]]
+                       + [d[:, k] * 10 + d[:, k + 1] for k in (5, 8, 11, 14, 17)], axis=1)
+    else:                                             # blank-padded numbers: convert the text
+        cal = np.stack([head[:, k:k + w].copy().view(f"S{w}").ravel().astype(int)
+                        for k, w in ((4, 4), (9, 2), (12, 2), (15, 2), (18, 2), (21, 2))], axis=1)
     return sats, cal, a, starts
+
+
+_EPOCH_DIGITS = [0, 1, 2, 3, 5, 6, 8, 9, 11, 12, 14, 15, 17, 18]
 
 
 def _nav_record(block: list):
