@@ -409,7 +409,7 @@ def _read_obs3(path: Path, lines: list, version: str) -> RinexObservations:
         # each observation: 14 characters of value, then the LLI and signal-strength flags
         u = np.frombuffer("".join(texts).encode("ascii", "replace"), dtype=np.uint8).reshape(len(ms) * k, 16)
         try:
-            vals = _f14_3(u[:, :14]).reshape(len(ms), k)
+            vals = _obs_values(u).reshape(len(ms), k)
         except ValueError as e:
             raise ValueError(f"{path}: an observation of system {sysc} is not a number ({e})") from None
         cube[np.array(ms)[:, None], np.array([col[x] for x in ss])[:, None], np.array(slot[sysc])[None, :]] = vals
@@ -422,15 +422,22 @@ def _read_obs3(path: Path, lines: list, version: str) -> RinexObservations:
                              antenna_delta_hen=delta)
 
 
-def _f14_3(u: np.ndarray) -> np.ndarray:
-    """RINEX observation values (F14.3 fields as a (N, 14) byte table) as floats; blank fields NaN.
+def _obs_values(table: np.ndarray) -> np.ndarray:
+    """RINEX observation values of a (N, 16) byte table of fields (F14.3, then the two flags); blank: NaN.
 
     Only the fields that hold a value are converted (a third of a mixed file's are blank).
     """
-    out = np.full(len(u), np.nan)
-    given = ~(u <= 32).all(axis=1)
-    # (numpy's conversion skips the blanks around a number, as float() does)
-    out[given] = np.ascontiguousarray(u[given]).view("S14").ravel().astype(float)
+    words = np.ascontiguousarray(table).view(np.uint64)                 # (N, 2): 16 bytes as two words
+    spaces = np.frombuffer(b" " * 8, np.uint64)[0]
+    six = np.frombuffer(b" " * 6 + b"\0\0", np.uint64)[0]              # the value's last 6 characters
+    given = ~((words[:, 0] == spaces) & ((words[:, 1] & np.frombuffer(b"\xff" * 6 + b"\0\0", np.uint64)[0]) == six))
+    out = np.full(len(table), np.nan)
+    try:
+        # (numpy's conversion skips the blanks around a number, as float() does)
+        out[given] = np.ascontiguousarray(table[given, :14]).view("S14").ravel().astype(float)
+    except ValueError:          # blanks other than spaces, or not a number: the strict path decides
+        f = np.char.strip(np.ascontiguousarray(table[:, :14]).view("S14").ravel())
+        out = np.where(f == b"", b"nan", f).astype(float)
     return out
 
 

@@ -155,11 +155,15 @@ def test_python_m_runs_as_a_program(tmp_path):
 
 
 def test_number_conversion_is_that_of_float():
-    texts = ["  23456789.123", "        -0.500", "              ", "12345678901.12", "   -1234.567  "[:14], "1.5"]
-    u = np.frombuffer("".join(t.ljust(14) for t in texts).encode(), np.uint8).reshape(-1, 14)
-    got = _rinex._f14_3(u)
+    texts = ["  23456789.123", "        -0.500", "              ", "12345678901.12", "   -1234.567  "[:14], "1.5",
+             "       \t      "]
+    u = np.frombuffer("".join(t.ljust(14) + "1 " for t in texts).encode(), np.uint8).reshape(-1, 16)
+    got = _rinex._obs_values(u)
     want = [float(t) if t.strip() else np.nan for t in texts]
     assert np.array_equal(got, want, equal_nan=True)
+    assert np.isnan(_rinex._obs_values(u[2:3])).all()           # a blank value with flags set
+    with pytest.raises(ValueError, match="could not convert"):
+        _rinex._obs_values(np.frombuffer("    12x45.123".ljust(14).encode() + b"1 ", np.uint8).reshape(1, 16))
     nav = [" 5.184000000000D+05", "-1.862645149231e-09", " " * 19, " 1.000000000000d-01", "-0.000000000000E+00"]
     v = _rinex._numbers("x", "".join(nav).encode())
     assert np.array_equal(v, [5.184e5, -1.862645149231e-09, np.nan, 0.1, -0.0], equal_nan=True)
