@@ -364,7 +364,7 @@ def _read_obs3(path: Path, lines: list, version: str) -> RinexObservations:
     all_codes = list(dict.fromkeys(c for codes in types.values() for c in codes))
     slot = {sysc: [all_codes.index(c) for c in codes] for sysc, codes in types.items()}
     epochs, tags = [], []
-    recs = {sysc: ([], [], []) for sysc in types}        # per system: epoch index, satellite, padded text
+    rec_lines, rec_epoch = [], []                        # every satellite record and its epoch's index
     width = {sysc: 16 * len(codes) for sysc, codes in types.items()}
     i += 1
     n = len(lines)
@@ -383,18 +383,22 @@ def _read_obs3(path: Path, lines: list, version: str) -> RinexObservations:
         sec = line[18:29]
         week, tow = gps_week_tow(yy, mo, dd, hh, mi, _seconds_ns(sec))
         tags.append(sec.strip())
-        m = len(epochs)
-        for rec in lines[i + 1:i + 1 + count]:
-            r = recs.get(rec[:1])
-            if r is None:
-                continue
-            r[0].append(m)
-            r[1].append(rec[:3].replace(" ", "0"))
-            r[2].append(rec[3:3 + width[rec[0]]].ljust(width[rec[0]]))
+        block = lines[i + 1:i + 1 + count]
+        rec_lines += block
+        rec_epoch += [len(epochs)] * len(block)
         i += 1 + count
         epochs.append((week, tow))
     if not epochs:
         raise ValueError(f"{path} holds no observation epochs")
+    # per system: epoch index, satellite, the record's text padded to the system's width
+    letters = np.array([r[:1] for r in rec_lines], dtype="<U1")
+    rec_epoch = np.array(rec_epoch, dtype=int)
+    recs = {}
+    for sysc in types:
+        w = width[sysc]
+        idx = np.flatnonzero(letters == sysc).tolist()
+        recs[sysc] = (rec_epoch[idx], [rec_lines[k][:3].replace(" ", "0") for k in idx],
+                      [rec_lines[k][3:3 + w].ljust(w) for k in idx])
     sats = np.array(sorted({s_ for r in recs.values() for s_ in r[1]}), dtype="<U3")
     if sats.size == 0:
         raise ValueError(f"{path} holds no observations")
@@ -403,7 +407,7 @@ def _read_obs3(path: Path, lines: list, version: str) -> RinexObservations:
     tow_arr = np.array([t + (w - week0) * SECONDS_PER_WEEK for w, t in epochs])
     cube = np.full((len(epochs), len(sats), len(all_codes)), np.nan)
     for sysc, (ms, ss, texts) in recs.items():
-        if not ms:
+        if not len(ms):
             continue
         k = len(types[sysc])
         # each observation: 14 characters of value, then the LLI and signal-strength flags
@@ -412,7 +416,7 @@ def _read_obs3(path: Path, lines: list, version: str) -> RinexObservations:
             vals = _obs_values(u).reshape(len(ms), k)
         except ValueError as e:
             raise ValueError(f"{path}: an observation of system {sysc} is not a number ({e})") from None
-        cube[np.array(ms)[:, None], np.array([col[x] for x in ss])[:, None], np.array(slot[sysc])[None, :]] = vals
+        cube[ms[:, None], np.array([col[x] for x in ss])[:, None], np.array(slot[sysc])[None, :]] = vals
     data = {t: cube[:, :, k].copy() for k, t in enumerate(all_codes)}
     return RinexObservations(path=path, marker=marker, approx_position=approx, obs_types=tuple(all_codes),
                              prns=np.array([int(s[1:]) for s in sats]), week=int(week0), tow=tow_arr, data=data,
@@ -707,7 +711,7 @@ def _f(text: str) -> float:
 
 
 _HOURS = "ABCDEFGHIJKLMNOPQRSTUVWX"
-_RECORD3 = re.compile(r"^[GCE][ 0-9][0-9] [12][0-9]{3} ", re.MULTILINE)
+_RECORD3 = r"^[GCE][ 0-9][0-9] [12][0-9]{3} "       # (compiled only when needed: the slower path)
 
 
 def _read_nav3(path: Path, raw: bytes, systems=None, window=None) -> BroadcastEphemerides:
@@ -764,7 +768,7 @@ def _read_nav3(path: Path, raw: bytes, systems=None, window=None) -> BroadcastEp
     if not v4:         # RINEX 3: find the GPS, BeiDou, Galileo records directly (GLONASS, SBAS… skipped unread)
         start = text.index("\n", text.index("END OF HEADER")) + 1
         if fast is None:
-            for m in _RECORD3.finditer(text, start):
+            for m in re.compile(_RECORD3, re.MULTILINE).finditer(text, start):
                 block = [ln.rstrip("\r") for ln in text[m.start():m.start() + 800].split("\n", 8)[:8]]
                 if all(ln[:4] == "    " for ln in block[1:]):
                     recs.append(_nav_record(block))
