@@ -37,7 +37,7 @@ from scipy.optimize import least_squares
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "lib"))
 
-from mcsensors import datasets, gnss  # noqa: E402
+from mcsensors import _rinex, datasets, gnss  # noqa: E402
 
 
 def best_rate(fn, n_items, repeat=5, min_time=0.3):
@@ -233,38 +233,58 @@ def multi_gnss(repeat=7):
         print("rnx2rtkp not installed (apt-get install rtklib) for RTKLIB's rate")
         return
     with tempfile.TemporaryDirectory() as tmp:
-        ours_out, rtk_out = Path(tmp) / "ours.pos", Path(tmp) / "rtklib.pos"
-        # the same files and options: single point, L1 / E1 / B1I, GEC, 15° mask, broadcast orbits and
-        # ionosphere, Saastamoinen; RTKLIB's weighting (URA); both write their fixes to a file
-        ours_cmd = [sys.executable, "-m", "mcsensors.gnss", "spp", str(tl.obs), str(tl.nav), "--systems", "GEC",
-                    "--weights", "ura", "--mask", "15", "-o", str(ours_out)]
-        rtk_cmd = [rnx2rtkp, "-k", str(tl.source / "rtklib" / "spp_GEC.conf"), "-o", str(rtk_out),
-                   str(tl.obs), str(tl.nav)]
-        for _ in range(2):                        # warm the file cache and both programs
-            subprocess.run(ours_cmd, capture_output=True, check=True, env=env)
-            subprocess.run(rtk_cmd, capture_output=True, check=True)
-        walls, cpus = {"ours": [], "rtk": []}, {"ours": [], "rtk": []}
-        for _ in range(repeat):                   # alternate, so that both see the same machine load
-            for name, cmd, e in (("ours", ours_cmd, env), ("rtk", rtk_cmd, None)):
-                w, c = _run_times(cmd, 1, e)
-                walls[name].append(w[0])
-                cpus[name].append(c[0])
-        t_ours, x_ours = _xyz_file(ours_out)
-        t_rtk, x_rtk = _xyz_file(rtk_out)
+        tmp = Path(tmp)
+        plain_obs, plain_nav = tmp / tl.obs.name.removesuffix(".gz"), tmp / "BRDC00IGS_R_20220010000_01D_MN.rnx"
+        plain_obs.write_bytes(_rinex._read_bytes(tl.obs))
+        plain_nav.write_bytes(_rinex._read_bytes(tl.nav))
+        for label, o, n in (("the shipped files (observations gzip, navigation zip)", tl.obs, tl.nav),
+                            ("the same files uncompressed (RTKLIB then starts no gzip/unzip)", plain_obs, plain_nav)):
+            _whole_process_table(label, o, n, tl.source / "rtklib" / "spp_GEC.conf", rnx2rtkp, env, tmp, M, repeat)
+    # where our whole process's CPU time goes: start-up and imports, measured the same way (best of 7)
+    one = dict(env, OPENBLAS_NUM_THREADS="1")
+    parts = [("Python start-up", [sys.executable, "-c", "pass"], one),
+             ("+ import numpy (one BLAS thread, as the program)", [sys.executable, "-c", "import numpy"], one),
+             ("+ import numpy (OpenBLAS default: a thread per core)", [sys.executable, "-c", "import numpy"], env),
+             ("+ import mcsensors.gnss (one BLAS thread)", [sys.executable, "-c", "import mcsensors.gnss"], one)]
+    print("\nstart-up, CPU time (best of 7):", "; ".join(f"{what} {_run_times(cmd, 7, e)[1].min() * 1e3:.0f} ms"
+                                                    for what, cmd, e in parts))
+    print(f"load average after the runs: {', '.join(f'{x:.1f}' for x in os.getloadavg())} (2 cores)")
+
+
+def _whole_process_table(label, obs, nav, conf, rnx2rtkp, env, tmp, M, repeat):
+    """Both programs as whole processes on the same files, alternating, and whether their fixes agree."""
+    ours_out, rtk_out = tmp / "ours.pos", tmp / "rtklib.pos"
+    # the same options: single point, L1 / E1 / B1I, GEC, 15° mask, broadcast orbits and ionosphere,
+    # Saastamoinen; RTKLIB's weighting (URA); both read the files given and write their fixes to a file
+    ours_cmd = [sys.executable, "-m", "mcsensors.gnss", "spp", str(obs), str(nav), "--systems", "GEC",
+                "--weights", "ura", "--mask", "15", "-o", str(ours_out)]
+    rtk_cmd = [rnx2rtkp, "-k", str(conf), "-o", str(rtk_out), str(obs), str(nav)]
+    for _ in range(2):                        # warm the file cache and both programs
+        subprocess.run(ours_cmd, capture_output=True, check=True, env=env)
+        subprocess.run(rtk_cmd, capture_output=True, check=True)
+    walls, cpus = {"ours": [], "rtk": []}, {"ours": [], "rtk": []}
+    for _ in range(repeat):                   # alternate, so that both see the same machine load
+        for name, cmd, e in (("ours", ours_cmd, env), ("rtk", rtk_cmd, None)):
+            w, c = _run_times(cmd, 1, e)
+            walls[name].append(w[0])
+            cpus[name].append(c[0])
+    t_ours, x_ours = _xyz_file(ours_out)
+    t_rtk, x_rtk = _xyz_file(rtk_out)
     common = sorted(set(t_ours) & set(t_rtk))
     d = np.linalg.norm(x_ours[[t_ours.index(t) for t in common]] - x_rtk[[t_rtk.index(t) for t in common]], axis=1)
     w_o, w_r, c_o, c_r = (np.array(v) for v in (walls["ours"], walls["rtk"], cpus["ours"], cpus["rtk"]))
-    print(f"whole processes, {repeat} runs each, alternating (python -m mcsensors.gnss spp … -o FILE against "
-          f"rnx2rtkp -k spp_GEC.conf -o FILE, same files):")
-    print(f"| {'':32s} | {'ours':>15s} | {'rnx2rtkp':>15s} | {'ratio':>13s} |")
-    print(f"|{'-' * 34}|{'-' * 17}|{'-' * 17}|{'-' * 15}|")
-    for what, a, b in (("wall time, best (s)", w_o.min(), w_r.min()), ("wall time, median (s)", np.median(w_o), np.median(w_r)),
-                       ("CPU time, best (s)", c_o.min(), c_r.min()), ("CPU time, median (s)", np.median(c_o), np.median(c_r))):
-        print(f"| {what:32s} | {a:15.3f} | {b:15.3f} | {b / a:12.2f}× |")
-    print(f"as epochs per second (best wall): ours {M / w_o.min():,.0f}, rnx2rtkp {M / w_r.min():,.0f}; per CPU "
-          f"second (best): ours {M / c_o.min():,.0f}, rnx2rtkp {M / c_r.min():,.0f} (ratio > 1: ours ahead)")
-    print(f"both programs' fixes: {len(t_ours)} and {len(t_rtk)} epochs, {len(common)} in common, 3-D difference "
-          f"median {np.median(d):.2f} m, max {d.max():.2f} m; load average {os.getloadavg()[0]:.1f}")
+    print(f"\nwhole processes on {label}, {repeat} runs each, alternating:")
+    print("  ours: python -m mcsensors.gnss spp OBS NAV --systems GEC --weights ura --mask 15 -o FILE")
+    print("  RTKLIB: rnx2rtkp -k spp_GEC.conf -o FILE OBS NAV")
+    print(f"| {'':22s} | {'ours (s)':>9s} | {'rnx2rtkp (s)':>12s} | {'rnx2rtkp / ours':>15s} |")
+    print(f"|{'-' * 24}|{'-' * 11}|{'-' * 14}|{'-' * 17}|")
+    for what, a, b in (("wall time, best", w_o.min(), w_r.min()), ("wall time, median", np.median(w_o), np.median(w_r)),
+                       ("CPU time, best", c_o.min(), c_r.min()), ("CPU time, median", np.median(c_o), np.median(c_r))):
+        print(f"| {what:22s} | {a:9.3f} | {b:12.3f} | {b / a:14.2f}× |")
+    print(f"epochs per second (best wall): ours {M / w_o.min():,.0f}, rnx2rtkp {M / w_r.min():,.0f}; per CPU second "
+          f"(best): ours {M / c_o.min():,.0f}, rnx2rtkp {M / c_r.min():,.0f} (ratio > 1: ours ahead)")
+    print(f"their fixes: {len(t_ours)} and {len(t_rtk)} epochs, {len(common)} in common, 3-D difference median "
+          f"{np.median(d):.2f} m, max {d.max():.2f} m")
 
 
 if __name__ == "__main__":

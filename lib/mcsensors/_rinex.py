@@ -30,11 +30,8 @@ checks every value against georinex.
 from __future__ import annotations
 
 import datetime as _dt
-import gzip
-import io
 import re
 import warnings
-import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -72,9 +69,15 @@ def _read_bytes(path) -> bytes:
         raise FileNotFoundError(f"{path} does not exist")
     raw = path.read_bytes()
     name = path.name.lower()
+    # (the decompressors are imported when a file needs them: a program reading plain files starts sooner)
     if raw[:2] == b"\x1f\x8b":
+        import gzip
+
         raw = gzip.decompress(raw)
     elif raw[:4] == b"PK\x03\x04":
+        import io
+        import zipfile
+
         with zipfile.ZipFile(io.BytesIO(raw)) as z:
             members = [m for m in z.namelist() if not m.endswith("/")]
             if len(members) != 1:

@@ -170,3 +170,30 @@ def test_number_conversion_is_that_of_float():
     assert np.signbit(v[4])
     with pytest.raises(ValueError, match="x: a navigation record holds a field that is not a number"):
         _rinex._numbers("x", b" 5.18400000000XD+05")
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["spp", "a.rnx"], "an observation file and a navigation file, got 1"),
+    (["spp", "a", "b", "--weights", "rtklib"], "--weights must be elevation, ura or none"),
+    (["spp", "a", "b", "--mask", "high"], "--mask must be a number"),
+    (["spp", "a", "b", "--mask"], "--mask needs a value"),
+    (["spp", "a", "b", "--fast"], "unknown option --fast"),
+    (["fix", "a", "b"], "unknown command 'fix'"),
+    (["spp", "missing.rnx", "b"], "does not exist"),
+])
+def test_command_line_refuses_bad_arguments(argv, message, capsys):
+    assert gnss._main(argv) == 2
+    assert message in capsys.readouterr().err
+
+
+def test_command_line_options_reach_the_fix(tmp_path, capsys):
+    assert gnss._main(["--help"]) == 0 and "usage: python -m mcsensors.gnss spp" in capsys.readouterr().out
+    out = tmp_path / "x.pos"
+    args = ["spp", str(DS.obs["0759"]), str(DS.nav["0759"]), "--mask=10", "--weights", "none", "--no-tropo"]
+    assert gnss._main(args + ["--output", str(out)]) == 0
+    xyz, ns = _read_output(out)
+    sol = gnss.single_point_positions(DS.obs["0759"], DS.nav["0759"], elevation_mask_deg=10, weights=None,
+                                      tropo=False)
+    ok = np.isfinite(sol.positions[:, 0])
+    assert np.abs(xyz - sol.positions[ok]).max() <= 5e-5 and np.array_equal(ns, sol.n_sats[ok])
+    assert "weights none, mask 10 deg, iono True, tropo False" in out.read_text().splitlines()[0]
