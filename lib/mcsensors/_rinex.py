@@ -160,6 +160,9 @@ class RinexObservations:
         RINEX version of the file.
     antenna_delta_hen : ndarray, shape (3,)
         ANTENNA: DELTA H/E/N (m): the antenna reference point above the marker.
+    codes_read : dict of str to tuple of str, optional
+        When the file was read with ``read_obs(codes=...)``: the systems and observables read
+        (``data`` holds only those, ``sats`` only those systems' satellites); None: everything.
     """
 
     path: Path
@@ -177,6 +180,7 @@ class RinexObservations:
     obs_types_by_system: dict = None
     version: str = "2"
     antenna_delta_hen: np.ndarray = None
+    codes_read: dict = None
 
     def __post_init__(self):
         if self.sats is None:
@@ -192,6 +196,9 @@ class RinexObservations:
         try:
             return self.data[obs_type]
         except KeyError:
+            if self.codes_read is not None and obs_type in self.obs_types:
+                raise KeyError(f"{obs_type!r} was not read (read_obs(codes={self.codes_read!r})); read "
+                               f"{self.path.name} without codes= for every observable") from None
             raise KeyError(f"{self.path.name} has no {obs_type!r} observations; it has "
                            f"{', '.join(self.obs_types)}") from None
 
@@ -202,13 +209,24 @@ class RinexObservations:
         return base + np.round(self.tow * 1e9).astype("int64").astype("timedelta64[ns]")
 
 
-def read_obs(path) -> RinexObservations:
+def read_obs(path, *, codes=None) -> RinexObservations:
     """Read a RINEX observation file (2.10/2.11: GPS; 3.0x/4.0x: all systems), keeping time tags exact.
+
+    Parameters
+    ----------
+    path : path
+    codes : dict of str to str or sequence of str, optional
+        RINEX 3/4 only: read only these systems and, of each, these observables, e.g.
+        ``{"G": "C1C", "C": "C2I", "E": ["C1X", "C5X"]}`` (what a single-frequency fix needs;
+        the other values are never converted, and the header still lists every observable).
+        Codes the file does not have are left out. Default: everything. RINEX 2 files are
+        always read whole.
 
     Raises
     ------
     ValueError
-        If the file is not a RINEX 2 observation file, or holds no GPS epochs.
+        If the file is not a RINEX 2 observation file, or holds no GPS epochs; if ``codes``
+        is not a dict of system letters to observation codes.
     FileNotFoundError
         If it does not exist.
 
@@ -219,6 +237,7 @@ def read_obs(path) -> RinexObservations:
     >>> obs.marker, obs["C1"].shape, obs.time_tags[13], f"{obs.tow[13] - 518400:.3f}"
     ('3040', (120, 12), '29.9990000', '389.999')
     """
+    codes = _codes_selection(codes)
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"RINEX observation file {path} does not exist")
@@ -230,7 +249,7 @@ def read_obs(path) -> RinexObservations:
     if kind != "O":
         raise ValueError(f"{path} is RINEX {version} type {kind!r}, not an observation file (type 'O')")
     if version[:1] in ("3", "4"):
-        return _read_obs3(path, lines, version)
+        return _read_obs3(path, lines, version, codes)
     if not version.startswith("2"):
         raise ValueError(f"{path} is RINEX {version}; this reader takes RINEX 2.10/2.11, 3.0x and 4.0x "
                          "observation files. Convert others with RTKLIB's convbin or gfzrnx.")
@@ -324,8 +343,34 @@ def read_obs(path) -> RinexObservations:
                              interval=interval, version=version, antenna_delta_hen=delta)
 
 
-def _read_obs3(path: Path, lines: list, version: str) -> RinexObservations:
-    """RINEX 3.0x / 4.0x observation file, every system (the epoch lines start with ``>``)."""
+def _codes_selection(codes):
+    """``read_obs``'s ``codes``, checked: {system letter: tuple of three-character codes} or None."""
+    if codes is None:
+        return None
+    example = "codes={'G': 'C1C', 'C': 'C2I', 'E': ['C1X', 'C5X']}"
+    if not isinstance(codes, dict) or not codes:
+        raise ValueError(f"codes must be a dict of system letters to observation codes, e.g. {example}; got {codes!r}")
+    out = {}
+    for sysc, c in codes.items():
+        if not isinstance(sysc, str) or len(sysc) != 1 or not sysc.isalpha():
+            raise ValueError(f"codes keys must be system letters such as 'G', 'C', 'E'; got {sysc!r} ({example})")
+        cs = (c,) if isinstance(c, str) else c
+        try:
+            cs = tuple(cs)
+        except TypeError:
+            cs = None
+        if not cs or not all(isinstance(k, str) and len(k) == 3 for k in cs):
+            raise ValueError(f"codes[{sysc!r}] must be a RINEX 3 observation code such as 'C1C' or a list of them; "
+                             f"got {c!r} ({example})")
+        out[sysc.upper()] = tuple(dict.fromkeys(cs))
+    return out
+
+
+def _read_obs3(path: Path, lines: list, version: str, wanted=None) -> RinexObservations:
+    """RINEX 3.0x / 4.0x observation file, every system (the epoch lines start with ``>``).
+
+    ``wanted`` ({system: codes}, from :func:`_codes_selection`): only those systems and observables.
+    """
     marker, approx, interval, delta = path.name.split(".")[0][:4], np.full(3, np.nan), None, np.zeros(3)
     types: dict[str, list] = {}
     counts: dict[str, int] = {}
@@ -365,7 +410,15 @@ def _read_obs3(path: Path, lines: list, version: str) -> RinexObservations:
     if time_system not in ("GPS", ""):
         raise ValueError(f"{path} is in time system {time_system!r}; only GPS time (GPS) is supported")
     all_codes = list(dict.fromkeys(c for codes in types.values() for c in codes))
-    slot = {sysc: [all_codes.index(c) for c in codes] for sysc, codes in types.items()}
+    # the observables converted: every one, or those asked for (positions in the record, in the cube)
+    if wanted is None:
+        read = {sysc: list(range(len(codes))) for sysc, codes in types.items()}
+        cube_codes = all_codes
+    else:
+        read = {sysc: [k for k, c in enumerate(codes) if c in wanted[sysc]]
+                for sysc, codes in types.items() if sysc in wanted}
+        cube_codes = list(dict.fromkeys(types[sysc][k] for sysc, ks in read.items() for k in ks))
+    slot = {sysc: [cube_codes.index(types[sysc][k]) for k in ks] for sysc, ks in read.items()}
     epochs, tags = [], []
     rec_lines, rec_epoch = [], []                        # every satellite record and its epoch's index
     width = {sysc: 16 * len(codes) for sysc, codes in types.items()}
@@ -397,7 +450,7 @@ def _read_obs3(path: Path, lines: list, version: str) -> RinexObservations:
     letters = np.array([r[:1] for r in rec_lines], dtype="<U1")
     rec_epoch = np.array(rec_epoch, dtype=int)
     recs = {}
-    for sysc in types:
+    for sysc in read:
         w = width[sysc]
         idx = np.flatnonzero(letters == sysc).tolist()
         recs[sysc] = (rec_epoch[idx], [rec_lines[k][:3].replace(" ", "0") for k in idx],
@@ -408,25 +461,28 @@ def _read_obs3(path: Path, lines: list, version: str) -> RinexObservations:
     col = {p: j for j, p in enumerate(sats)}
     week0 = epochs[0][0]
     tow_arr = np.array([t + (w - week0) * SECONDS_PER_WEEK for w, t in epochs])
-    cube = np.full((len(epochs), len(sats), len(all_codes)), np.nan)
+    cube = np.full((len(epochs), len(sats), len(cube_codes)), np.nan)
     for sysc, (ms, ss, texts) in recs.items():
-        if not len(ms):
+        if not len(ms) or not read[sysc]:
             continue
         k = len(types[sysc])
         # each observation: 14 characters of value, then the LLI and signal-strength flags
-        u = np.frombuffer("".join(texts).encode("ascii", "replace"), dtype=np.uint8).reshape(len(ms) * k, 16)
+        u = np.frombuffer("".join(texts).encode("ascii", "replace"), dtype=np.uint8).reshape(len(ms), k, 16)
+        if len(read[sysc]) < k:
+            u = u[:, read[sysc], :]
         try:
-            vals = _obs_values(u).reshape(len(ms), k)
+            vals = _obs_values(u.reshape(-1, 16)).reshape(len(ms), len(read[sysc]))
         except ValueError as e:
             raise ValueError(f"{path}: an observation of system {sysc} is not a number ({e})") from None
         cube[ms[:, None], np.array([col[x] for x in ss])[:, None], np.array(slot[sysc])[None, :]] = vals
-    data = {t: cube[:, :, k].copy() for k, t in enumerate(all_codes)}
+    data = {t: cube[:, :, k].copy() for k, t in enumerate(cube_codes)}
     return RinexObservations(path=path, marker=marker, approx_position=approx, obs_types=tuple(all_codes),
                              prns=np.array([int(s[1:]) for s in sats]), week=int(week0), tow=tow_arr, data=data,
                              time_tags=tags, interval=interval, sats=sats,
                              systems=np.array([s[0] for s in sats]),
                              obs_types_by_system={k: tuple(v) for k, v in types.items()}, version=version,
-                             antenna_delta_hen=delta)
+                             antenna_delta_hen=delta,
+                             codes_read=None if wanted is None else {k: tuple(v) for k, v in wanted.items()})
 
 
 def _obs_values(table: np.ndarray) -> np.ndarray:

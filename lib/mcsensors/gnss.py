@@ -935,7 +935,7 @@ def random_constellation(receiver_pos, n_sats: int, *, rng: np.random.Generator,
 
 # ---- broadcast ephemeris ---------------------------------------------------------------------------
 
-def read_rinex_obs(path) -> RinexObservations:
+def read_rinex_obs(path, *, codes=None) -> RinexObservations:
     """Read a RINEX observation file (2.10/2.11 GPS; 3.0x/4.0x every system), keeping the time tags exact.
 
     Plain, gzip, zip or Hatanaka-compressed. RINEX 3 data are keyed by the
@@ -961,8 +961,15 @@ def read_rinex_obs(path) -> RinexObservations:
     >>> tl = read_rinex_obs(datasets.load_tlse_2022().obs)
     >>> tl.version, tl.obs_types_by_system["C"][:3], [str(s) for s in tl.sats[:2]]
     ('3.05', ('C2I', 'C6I', 'C7I'), ['C05', 'C06'])
+
+    Only what a fix needs (``codes``: the systems and observables to convert; RINEX 3/4):
+
+    >>> part = read_rinex_obs(datasets.load_tlse_2022().obs, codes={"G": "C1C", "C": "C2I"})
+    >>> sorted(part.data), sorted(set(part.systems.tolist())), bool(np.array_equal(
+    ...     part["C2I"], tl["C2I"][:, np.isin(tl.sats, part.sats)], equal_nan=True))
+    (['C1C', 'C2I'], ['C', 'G'], True)
     """
-    return _read_obs(path)
+    return _read_obs(path, codes=codes)
 
 
 def read_rinex_nav(path, *, systems: str | None = None, window=None) -> BroadcastEphemerides:
@@ -1631,6 +1638,40 @@ def _as_nav(nav) -> BroadcastEphemerides:
     return nav if isinstance(nav, BroadcastEphemerides) else read_rinex_nav(nav)
 
 
+def _obs_for(obs, systems, code) -> RinexObservations:
+    """The observations of a fix: from a path, only the pseudoranges it uses are converted.
+
+    RINEX 3/4 files are read with ``codes=`` the systems' code observables (the defaults or
+    ``code``); the values are those of a full read. Whatever cannot be decided that way
+    (unusual arguments, a system or code the file lacks) takes a full read, whose errors say what to do.
+    """
+    if isinstance(obs, RinexObservations):
+        return obs
+    sys_ = "G" if systems is None else systems
+    if not (isinstance(sys_, str) and sys_ and set(sys_.upper()) <= set("GCE")):
+        return read_rinex_obs(obs)
+    sys_ = "".join(dict.fromkeys(sys_.upper()))
+    if code is None:
+        wanted = {c: DEFAULT_CODES[c] for c in sys_}
+    elif isinstance(code, str) and len(code) == 3:
+        wanted = {c: code for c in sys_}
+    elif isinstance(code, dict) and set(code) <= set("GCE") and all(
+            isinstance(k, str) and len(k) == 3 for k in code.values()):
+        wanted = {c: code.get(c, DEFAULT_CODES[c]) for c in sys_}
+    else:                           # (RINEX 2 names such as "C1", or a bad argument)
+        return read_rinex_obs(obs)
+    try:
+        part = _read_obs(obs, codes=wanted)
+    except ValueError:
+        return read_rinex_obs(obs)
+    if part.codes_read is None:     # RINEX 2: read whole anyway
+        return part
+    if not set(sys_) <= set(part.systems.tolist()) or any(
+            k in part.obs_types_by_system.get(c, ()) and k not in part.data for c, k in wanted.items()):
+        return read_rinex_obs(obs)
+    return part
+
+
 def _nav_for(nav, obs: RinexObservations, systems: str) -> tuple[BroadcastEphemerides, bool]:
     """The navigation data a fix of ``obs`` can use, and whether only part of the file was read.
 
@@ -2050,7 +2091,7 @@ def single_point_positions(obs_path, nav_path, *, iono: bool = True, tropo: bool
     ('GEC', (120, 2), 18, True)
     """
     _check_weights_mask(weights, elevation_mask_deg)
-    obs_ = _as_obs(obs_path)
+    obs_ = _obs_for(obs_path, systems, code)
     order = _parse_systems(systems, obs_)
     ep = prepare_epochs(obs_, nav_path, code=code, systems=order)
     if iono and not (np.isfinite(ep.alpha).all() and np.isfinite(ep.beta).all()):

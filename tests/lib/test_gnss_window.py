@@ -197,3 +197,52 @@ def test_command_line_options_reach_the_fix(tmp_path, capsys):
     ok = np.isfinite(sol.positions[:, 0])
     assert np.abs(xyz - sol.positions[ok]).max() <= 5e-5 and np.array_equal(ns, sol.n_sats[ok])
     assert "weights none, mask 10 deg, iono True, tropo False" in out.read_text().splitlines()[0]
+
+
+def test_reading_only_some_observables_gives_the_same_values(obs3):
+    part = gnss.read_rinex_obs(TL.obs, codes={"G": ["C1C", "L1C"], "e": "C5X", "C": ("C2I", "C9Z")})
+    assert sorted(part.data) == ["C1C", "C2I", "C5X", "L1C"]           # C9Z: not in the file, left out
+    assert set(part.systems.tolist()) == {"G", "E", "C"} and part.obs_types == obs3.obs_types
+    cols = [list(obs3.sats).index(s) for s in part.sats]
+    assert list(part.sats) == [s for s in obs3.sats if s[0] in "GEC"]
+    asked = {"G": ("C1C", "L1C"), "E": ("C5X",), "C": ("C2I",)}
+    for k in part.data:                 # (C5X is a GPS code too: read here for Galileo only)
+        mine = np.array([k in asked[s[0]] for s in part.sats])
+        assert np.array_equal(part[k][:, mine], obs3[k][:, cols][:, mine], equal_nan=True), k
+        assert np.isnan(part[k][:, ~mine]).all() and np.isfinite(part[k][:, mine]).any(), k
+    assert np.array_equal(part.tow, obs3.tow) and part.time_tags == obs3.time_tags
+    with pytest.raises(KeyError, match="'L2W' was not read"):
+        part["L2W"]
+    with pytest.raises(KeyError, match="has no 'X1X'"):
+        part["X1X"]
+    rinex2 = gnss.read_rinex_obs(DS.obs["0759"], codes={"G": "C1C"})   # RINEX 2: read whole
+    assert rinex2.codes_read is None and "L2" in rinex2.data
+
+
+@pytest.mark.parametrize("codes, match", [
+    ("C1C", "dict of system letters"),
+    ({}, "dict of system letters"),
+    ({"GPS": "C1C"}, "keys must be system letters"),
+    ({"G": "C1"}, "RINEX 3 observation code"),
+    ({"G": []}, "RINEX 3 observation code"),
+    ({"G": 5}, "RINEX 3 observation code"),
+])
+def test_bad_codes_argument(codes, match):
+    with pytest.raises(ValueError, match=match):
+        gnss.read_rinex_obs(TL.obs, codes=codes)
+
+
+@pytest.mark.parametrize("code", [None, "C1C", {"E": "C5X"}, {"C": "C7I", "G": "C2W"}])
+def test_fixes_with_other_codes_from_the_files_are_those_of_a_full_read(obs3, nav3, code):
+    systems = "G" if code == "C1C" else "GEC"
+    a = gnss.single_point_positions(TL.obs, TL.nav, systems=systems, code=code)
+    b = gnss.single_point_positions(obs3, nav3, systems=systems, code=code)
+    assert np.array_equal(a.positions, b.positions, equal_nan=True) and np.isfinite(a.positions).any()
+    assert a.options["codes"] == b.options["codes"]
+
+
+def test_errors_from_the_files_are_unchanged(obs3):
+    with pytest.raises(ValueError, match="no 'C1W' pseudoranges for GPS; its GPS code observables are C1C"):
+        gnss.single_point_positions(TL.obs, TL.nav, code={"G": "C1W"})
+    with pytest.raises(ValueError, match="has no 'C1' pseudoranges for GPS"):
+        gnss.single_point_positions(TL.obs, TL.nav, code="C1")
