@@ -1,7 +1,7 @@
 """Speed of the GPS fix: single-point positioning of a whole RINEX file, and one fix at a time.
 
-Run ``python benchmarks/bench_gnss.py``. Every row is compared with a baseline
-measured in the same process:
+Run ``python benchmarks/bench_gnss.py`` (``--multi-gnss``: only the RINEX 3 comparison at the end).
+Every row is compared with a baseline measured in the same process:
 
 * ``single_point_positions`` (all epochs solved together, vectorised) against a
   plain per-epoch loop doing the same computation epoch by epoch (satellite
@@ -17,9 +17,17 @@ shipped in ``data/gnss/geonet_2005/rtklib/``; and ours with reading included, to
 
 Multi-GNSS (RINEX 3): one hour of IGS station TLSE (GPS + Galileo + BeiDou, 120 epochs, the
 gzip observation file and the day's 8.5 MB mixed navigation file in its zip), solved with
-``systems="GEC"``: epochs per second once read, with reading included (in this process), and
-as a whole process (a fresh Python interpreter: start-up and imports included), each against
-``rnx2rtkp`` with ``data/gnss/tlse_2022_multignss/rtklib/spp_GEC.conf`` on the same files, as a ratio.
+``systems="GEC"``: epochs per second once read and with reading included (in this process);
+then both programs as whole processes on the same files with the same options,
+``python -m mcsensors.gnss spp OBS NAV --systems GEC --weights ura --mask 15 -o FILE`` (a fresh
+interpreter: start-up, imports, reading, the fix, writing the fixes) against ``rnx2rtkp -k
+data/gnss/tlse_2022_multignss/rtklib/spp_GEC.conf -o FILE OBS NAV``, 7 runs each, alternating:
+wall time and CPU time (user + system, children included: rnx2rtkp uncompresses with gzip
+child processes), best and median, the ratio rnx2rtkp / ours (> 1: ours ahead), and how far
+apart the two programs' fixes are. Once on the shipped compressed files, once on the same
+files uncompressed (where rnx2rtkp starts no child processes); then where our start-up time
+goes (Python, numpy's import with one BLAS thread as the program sets it and with OpenBLAS'
+default, the library's import).
 """
 
 from __future__ import annotations
