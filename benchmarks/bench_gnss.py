@@ -1,7 +1,7 @@
 """Speed of the GPS fix: single-point positioning of a whole RINEX file, and one fix at a time.
 
-Run ``python benchmarks/bench_gnss.py``. Every row is compared with a baseline
-measured in the same process:
+Run ``python benchmarks/bench_gnss.py`` (``--multi-gnss``: only the RINEX 3 comparison at the end).
+Every row is compared with a baseline measured in the same process:
 
 * ``single_point_positions`` (all epochs solved together, vectorised) against a
   plain per-epoch loop doing the same computation epoch by epoch (satellite
@@ -17,9 +17,17 @@ shipped in ``data/gnss/geonet_2005/rtklib/``; and ours with reading included, to
 
 Multi-GNSS (RINEX 3): one hour of IGS station TLSE (GPS + Galileo + BeiDou, 120 epochs, the
 gzip observation file and the day's 8.5 MB mixed navigation file in its zip), solved with
-``systems="GEC"``: epochs per second once read, with reading included (in this process), and
-as a whole process (a fresh Python interpreter: start-up and imports included), each against
-``rnx2rtkp`` with ``data/gnss/tlse_2022_multignss/rtklib/spp_GEC.conf`` on the same files, as a ratio.
+``systems="GEC"``: epochs per second once read and with reading included (in this process);
+then both programs as whole processes on the same files with the same options,
+``python -m mcsensors.gnss spp OBS NAV --systems GEC --weights ura --mask 15 -o FILE`` (a fresh
+interpreter: start-up, imports, reading, the fix, writing the fixes) against ``rnx2rtkp -k
+data/gnss/tlse_2022_multignss/rtklib/spp_GEC.conf -o FILE OBS NAV``, 7 runs each, alternating:
+wall time and CPU time (user + system, children included: rnx2rtkp uncompresses with gzip
+child processes), best and median, the ratio rnx2rtkp / ours (> 1: ours ahead), and how far
+apart the two programs' fixes are. Once on the shipped compressed files, once on the same
+files uncompressed (where rnx2rtkp starts no child processes); then where our start-up time
+goes (Python, numpy's import with one BLAS thread as the program sets it and with OpenBLAS'
+default, the library's import).
 """
 
 from __future__ import annotations
@@ -37,7 +45,7 @@ from scipy.optimize import least_squares
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "lib"))
 
-from mcsensors import datasets, gnss  # noqa: E402
+from mcsensors import _rinex, datasets, gnss  # noqa: E402
 
 
 def best_rate(fn, n_items, repeat=5, min_time=0.3):
@@ -176,21 +184,29 @@ def main():
     print(f", RTKLIB rnx2rtkp {rtk:,.0f} epochs/s (whole process): {whole / rtk:.1f}×")
 
 
-def child_cpu_rate(cmd, n_items, repeat=3):
-    """Items per CPU second (user + system of the process and its children), best of ``repeat`` runs."""
+def _run_times(cmd, repeat, env=None):
+    """Wall and CPU seconds (user + system of the process) of ``repeat`` runs of ``cmd``, alternately timed."""
     import resource
 
-    best = np.inf
+    wall, cpu = [], []
     for _ in range(repeat):
         r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
-        subprocess.run(cmd, capture_output=True, check=True)
+        t0 = time.perf_counter()
+        subprocess.run(cmd, capture_output=True, check=True, env=env)
+        wall.append(time.perf_counter() - t0)
         r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
-        best = min(best, (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime))
-    return n_items / best
+        cpu.append((r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime))
+    return np.array(wall), np.array(cpu)
 
 
-def multi_gnss():
-    """RINEX 3 multi-GNSS SPP (TLSE, GEC) against rnx2rtkp as a whole process."""
+def _xyz_file(p):
+    """Times (text) and ECEF fixes of an ``xyz`` position file (RTKLIB's or ``python -m mcsensors.gnss spp``'s)."""
+    rows = [ln.split() for ln in Path(p).read_text().splitlines() if ln.strip() and not ln.startswith("%")]
+    return [" ".join(r[:2]) for r in rows], np.array([[float(v) for v in r[2:5]] for r in rows])
+
+
+def multi_gnss(repeat=7):
+    """RINEX 3 multi-GNSS SPP (TLSE, GEC) against rnx2rtkp as a whole process, CPU and wall time."""
     tl = datasets.load_tlse_2022()
     t0 = time.perf_counter()
     obs = gnss.read_rinex_obs(tl.obs)
@@ -199,6 +215,11 @@ def multi_gnss():
     nav = gnss.read_rinex_nav(tl.nav)
     t_nav = time.perf_counter() - t0
     M = len(obs.tow)
+    t0 = time.perf_counter()
+    span = obs.datetimes[[0, -1]] + np.array([-2, 2]).astype("timedelta64[h]") + np.array([-1, 1]).astype(
+        "timedelta64[m]")
+    gnss.read_rinex_nav(tl.nav, systems="GEC", window=tuple(span))
+    t_nav_w = time.perf_counter() - t0
     solved = best_rate(lambda: gnss.single_point_positions(obs, nav, systems="GEC", weights="ura"), M)
     whole = best_rate(lambda: gnss.single_point_positions(tl.obs, tl.nav, systems="GEC", weights="ura"), M,
                       repeat=3)
@@ -206,33 +227,75 @@ def multi_gnss():
     # An installed package runs from compiled bytecode; this machine sets PYTHONDONTWRITEBYTECODE, so
     # compile the library once (into the git-ignored __pycache__) as an installation would.
     import compileall
+    import os
 
     compileall.compile_dir(str(Path(lib) / "mcsensors"), quiet=1)
-    script = ("import sys; sys.path.insert(0, %r); from mcsensors import datasets, gnss; "
-              "tl = datasets.load_tlse_2022(); "
-              "gnss.single_point_positions(tl.obs, tl.nav, systems='GEC', weights='ura')" % lib)
-    ours_cmd = [sys.executable, "-c", script]
-    proc = best_rate(lambda: subprocess.run(ours_cmd, capture_output=True, check=True), M, repeat=3)
-    proc_cpu = child_cpu_rate(ours_cmd, M)
+    env = dict(os.environ, PYTHONPATH=lib)
     print(f"\nRINEX 3 multi-GNSS (TLSE, GPS + Galileo + BeiDou, {M} epochs): reading observations "
-          f"{t_obs * 1e3:.0f} ms, navigation (8.5 MB, zip) {t_nav * 1e3:.0f} ms (own readers)")
+          f"{t_obs * 1e3:.0f} ms, navigation (8.5 MB, zip) {t_nav * 1e3:.0f} ms in full, {t_nav_w * 1e3:.0f} ms "
+          f"for the records a fix can use (GEC, toe within the hour ± 2 h)")
     print(f"single_point_positions(systems='GEC'): {solved:,.0f} epochs/s once read; "
-          f"{whole:,.0f} epochs/s reading included; {proc:,.0f} epochs/s as a whole Python process")
+          f"{whole:,.0f} epochs/s reading included (in this process)")
     rnx2rtkp = shutil.which("rnx2rtkp")
     if rnx2rtkp is None:
         print("rnx2rtkp not installed (apt-get install rtklib) for RTKLIB's rate")
         return
     with tempfile.TemporaryDirectory() as tmp:
-        cmd = [rnx2rtkp, "-k", str(tl.source / "rtklib" / "spp_GEC.conf"), "-o", str(Path(tmp) / "out.pos"),
-               str(tl.obs), str(tl.nav)]
-        rtk = best_rate(lambda: subprocess.run(cmd, capture_output=True, check=True), M, repeat=3)
-        rtk_cpu = child_cpu_rate(cmd, M)
-    print(f"RTKLIB rnx2rtkp (same files, spp_GEC.conf, whole process): {rtk:,.0f} epochs/s")
-    print(f"ratio, ours / rnx2rtkp: reading included {whole / rtk:.1f}×, as a whole process {proc / rtk:.1f}×")
-    print(f"whole processes in CPU time (user + system, children included; steadier on a loaded machine): "
-          f"ours {proc_cpu:,.0f} epochs per CPU second, rnx2rtkp {rtk_cpu:,.0f}: {proc_cpu / rtk_cpu:.1f}×")
+        tmp = Path(tmp)
+        plain_obs, plain_nav = tmp / tl.obs.name.removesuffix(".gz"), tmp / "BRDC00IGS_R_20220010000_01D_MN.rnx"
+        plain_obs.write_bytes(_rinex._read_bytes(tl.obs))
+        plain_nav.write_bytes(_rinex._read_bytes(tl.nav))
+        for label, o, n in (("the shipped files (observations gzip, navigation zip)", tl.obs, tl.nav),
+                            ("the same files uncompressed (RTKLIB then starts no gzip/unzip)", plain_obs, plain_nav)):
+            _whole_process_table(label, o, n, tl.source / "rtklib" / "spp_GEC.conf", rnx2rtkp, env, tmp, M, repeat)
+    # where our whole process's CPU time goes: start-up and imports, measured the same way (best of 7)
+    one = dict(env, OPENBLAS_NUM_THREADS="1")
+    parts = [("Python start-up", [sys.executable, "-c", "pass"], one),
+             ("+ import numpy (one BLAS thread, as the program)", [sys.executable, "-c", "import numpy"], one),
+             ("+ import numpy (OpenBLAS default: a thread per core)", [sys.executable, "-c", "import numpy"], env),
+             ("+ import mcsensors.gnss (one BLAS thread)", [sys.executable, "-c", "import mcsensors.gnss"], one)]
+    print("\nstart-up, CPU time (best of 7):", "; ".join(f"{what} {_run_times(cmd, 7, e)[1].min() * 1e3:.0f} ms"
+                                                    for what, cmd, e in parts))
+    print(f"load average after the runs: {', '.join(f'{x:.1f}' for x in os.getloadavg())} (2 cores)")
+
+
+def _whole_process_table(label, obs, nav, conf, rnx2rtkp, env, tmp, M, repeat):
+    """Both programs as whole processes on the same files, alternating, and whether their fixes agree."""
+    ours_out, rtk_out = tmp / "ours.pos", tmp / "rtklib.pos"
+    # the same options: single point, L1 / E1 / B1I, GEC, 15° mask, broadcast orbits and ionosphere,
+    # Saastamoinen; RTKLIB's weighting (URA); both read the files given and write their fixes to a file
+    ours_cmd = [sys.executable, "-m", "mcsensors.gnss", "spp", str(obs), str(nav), "--systems", "GEC",
+                "--weights", "ura", "--mask", "15", "-o", str(ours_out)]
+    rtk_cmd = [rnx2rtkp, "-k", str(conf), "-o", str(rtk_out), str(obs), str(nav)]
+    for _ in range(2):                        # warm the file cache and both programs
+        subprocess.run(ours_cmd, capture_output=True, check=True, env=env)
+        subprocess.run(rtk_cmd, capture_output=True, check=True)
+    walls, cpus = {"ours": [], "rtk": []}, {"ours": [], "rtk": []}
+    for _ in range(repeat):                   # alternate, so that both see the same machine load
+        for name, cmd, e in (("ours", ours_cmd, env), ("rtk", rtk_cmd, None)):
+            w, c = _run_times(cmd, 1, e)
+            walls[name].append(w[0])
+            cpus[name].append(c[0])
+    t_ours, x_ours = _xyz_file(ours_out)
+    t_rtk, x_rtk = _xyz_file(rtk_out)
+    common = sorted(set(t_ours) & set(t_rtk))
+    d = np.linalg.norm(x_ours[[t_ours.index(t) for t in common]] - x_rtk[[t_rtk.index(t) for t in common]], axis=1)
+    w_o, w_r, c_o, c_r = (np.array(v) for v in (walls["ours"], walls["rtk"], cpus["ours"], cpus["rtk"]))
+    print(f"\nwhole processes on {label}, {repeat} runs each, alternating:")
+    print("  ours: python -m mcsensors.gnss spp OBS NAV --systems GEC --weights ura --mask 15 -o FILE")
+    print("  RTKLIB: rnx2rtkp -k spp_GEC.conf -o FILE OBS NAV")
+    print(f"| {'':22s} | {'ours (s)':>9s} | {'rnx2rtkp (s)':>12s} | {'rnx2rtkp / ours':>15s} |")
+    print(f"|{'-' * 24}|{'-' * 11}|{'-' * 14}|{'-' * 17}|")
+    for what, a, b in (("wall time, best", w_o.min(), w_r.min()), ("wall time, median", np.median(w_o), np.median(w_r)),
+                       ("CPU time, best", c_o.min(), c_r.min()), ("CPU time, median", np.median(c_o), np.median(c_r))):
+        print(f"| {what:22s} | {a:9.3f} | {b:12.3f} | {b / a:14.2f}× |")
+    print(f"epochs per second (best wall): ours {M / w_o.min():,.0f}, rnx2rtkp {M / w_r.min():,.0f}; per CPU second "
+          f"(best): ours {M / c_o.min():,.0f}, rnx2rtkp {M / c_r.min():,.0f} (ratio > 1: ours ahead)")
+    print(f"their fixes: {len(t_ours)} and {len(t_rtk)} epochs, {len(common)} in common, 3-D difference median "
+          f"{np.median(d):.2f} m, max {d.max():.2f} m")
 
 
 if __name__ == "__main__":
-    main()
+    if "--multi-gnss" not in sys.argv[1:]:       # (--multi-gnss: only the RINEX 3 comparison)
+        main()
     multi_gnss()

@@ -30,11 +30,8 @@ checks every value against georinex.
 from __future__ import annotations
 
 import datetime as _dt
-import gzip
-import io
 import re
 import warnings
-import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -72,9 +69,15 @@ def _read_bytes(path) -> bytes:
         raise FileNotFoundError(f"{path} does not exist")
     raw = path.read_bytes()
     name = path.name.lower()
+    # (the decompressors are imported when a file needs them: a program reading plain files starts sooner)
     if raw[:2] == b"\x1f\x8b":
+        import gzip
+
         raw = gzip.decompress(raw)
     elif raw[:4] == b"PK\x03\x04":
+        import io
+        import zipfile
+
         with zipfile.ZipFile(io.BytesIO(raw)) as z:
             members = [m for m in z.namelist() if not m.endswith("/")]
             if len(members) != 1:
@@ -157,6 +160,9 @@ class RinexObservations:
         RINEX version of the file.
     antenna_delta_hen : ndarray, shape (3,)
         ANTENNA: DELTA H/E/N (m): the antenna reference point above the marker.
+    codes_read : dict of str to tuple of str, optional
+        When the file was read with ``read_obs(codes=...)``: the systems and observables read
+        (``data`` holds only those, ``sats`` only those systems' satellites); None: everything.
     """
 
     path: Path
@@ -174,6 +180,7 @@ class RinexObservations:
     obs_types_by_system: dict = None
     version: str = "2"
     antenna_delta_hen: np.ndarray = None
+    codes_read: dict = None
 
     def __post_init__(self):
         if self.sats is None:
@@ -189,6 +196,9 @@ class RinexObservations:
         try:
             return self.data[obs_type]
         except KeyError:
+            if self.codes_read is not None and obs_type in self.obs_types:
+                raise KeyError(f"{obs_type!r} was not read (read_obs(codes={self.codes_read!r})); read "
+                               f"{self.path.name} without codes= for every observable") from None
             raise KeyError(f"{self.path.name} has no {obs_type!r} observations; it has "
                            f"{', '.join(self.obs_types)}") from None
 
@@ -199,13 +209,24 @@ class RinexObservations:
         return base + np.round(self.tow * 1e9).astype("int64").astype("timedelta64[ns]")
 
 
-def read_obs(path) -> RinexObservations:
+def read_obs(path, *, codes=None) -> RinexObservations:
     """Read a RINEX observation file (2.10/2.11: GPS; 3.0x/4.0x: all systems), keeping time tags exact.
+
+    Parameters
+    ----------
+    path : path
+    codes : dict of str to str or sequence of str, optional
+        RINEX 3/4 only: read only these systems and, of each, these observables, e.g.
+        ``{"G": "C1C", "C": "C2I", "E": ["C1X", "C5X"]}`` (what a single-frequency fix needs;
+        the other values are never converted, and the header still lists every observable).
+        Codes the file does not have are left out. Default: everything. RINEX 2 files are
+        always read whole.
 
     Raises
     ------
     ValueError
-        If the file is not a RINEX 2 observation file, or holds no GPS epochs.
+        If the file is not a RINEX 2 observation file, or holds no GPS epochs; if ``codes``
+        is not a dict of system letters to observation codes.
     FileNotFoundError
         If it does not exist.
 
@@ -216,6 +237,7 @@ def read_obs(path) -> RinexObservations:
     >>> obs.marker, obs["C1"].shape, obs.time_tags[13], f"{obs.tow[13] - 518400:.3f}"
     ('3040', (120, 12), '29.9990000', '389.999')
     """
+    codes = _codes_selection(codes)
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"RINEX observation file {path} does not exist")
@@ -227,7 +249,7 @@ def read_obs(path) -> RinexObservations:
     if kind != "O":
         raise ValueError(f"{path} is RINEX {version} type {kind!r}, not an observation file (type 'O')")
     if version[:1] in ("3", "4"):
-        return _read_obs3(path, lines, version)
+        return _read_obs3(path, lines, version, codes)
     if not version.startswith("2"):
         raise ValueError(f"{path} is RINEX {version}; this reader takes RINEX 2.10/2.11, 3.0x and 4.0x "
                          "observation files. Convert others with RTKLIB's convbin or gfzrnx.")
@@ -321,8 +343,34 @@ def read_obs(path) -> RinexObservations:
                              interval=interval, version=version, antenna_delta_hen=delta)
 
 
-def _read_obs3(path: Path, lines: list, version: str) -> RinexObservations:
-    """RINEX 3.0x / 4.0x observation file, every system (the epoch lines start with ``>``)."""
+def _codes_selection(codes):
+    """``read_obs``'s ``codes``, checked: {system letter: tuple of three-character codes} or None."""
+    if codes is None:
+        return None
+    example = "codes={'G': 'C1C', 'C': 'C2I', 'E': ['C1X', 'C5X']}"
+    if not isinstance(codes, dict) or not codes:
+        raise ValueError(f"codes must be a dict of system letters to observation codes, e.g. {example}; got {codes!r}")
+    out = {}
+    for sysc, c in codes.items():
+        if not isinstance(sysc, str) or len(sysc) != 1 or not sysc.isalpha():
+            raise ValueError(f"codes keys must be system letters such as 'G', 'C', 'E'; got {sysc!r} ({example})")
+        cs = (c,) if isinstance(c, str) else c
+        try:
+            cs = tuple(cs)
+        except TypeError:
+            cs = None
+        if not cs or not all(isinstance(k, str) and len(k) == 3 for k in cs):
+            raise ValueError(f"codes[{sysc!r}] must be a RINEX 3 observation code such as 'C1C' or a list of them; "
+                             f"got {c!r} ({example})")
+        out[sysc.upper()] = tuple(dict.fromkeys(cs))
+    return out
+
+
+def _read_obs3(path: Path, lines: list, version: str, wanted=None) -> RinexObservations:
+    """RINEX 3.0x / 4.0x observation file, every system (the epoch lines start with ``>``).
+
+    ``wanted`` ({system: codes}, from :func:`_codes_selection`): only those systems and observables.
+    """
     marker, approx, interval, delta = path.name.split(".")[0][:4], np.full(3, np.nan), None, np.zeros(3)
     types: dict[str, list] = {}
     counts: dict[str, int] = {}
@@ -362,9 +410,17 @@ def _read_obs3(path: Path, lines: list, version: str) -> RinexObservations:
     if time_system not in ("GPS", ""):
         raise ValueError(f"{path} is in time system {time_system!r}; only GPS time (GPS) is supported")
     all_codes = list(dict.fromkeys(c for codes in types.values() for c in codes))
-    slot = {sysc: [all_codes.index(c) for c in codes] for sysc, codes in types.items()}
+    # the observables converted: every one, or those asked for (positions in the record, in the cube)
+    if wanted is None:
+        read = {sysc: list(range(len(codes))) for sysc, codes in types.items()}
+        cube_codes = all_codes
+    else:
+        read = {sysc: [k for k, c in enumerate(codes) if c in wanted[sysc]]
+                for sysc, codes in types.items() if sysc in wanted}
+        cube_codes = list(dict.fromkeys(types[sysc][k] for sysc, ks in read.items() for k in ks))
+    slot = {sysc: [cube_codes.index(types[sysc][k]) for k in ks] for sysc, ks in read.items()}
     epochs, tags = [], []
-    recs = {sysc: ([], [], []) for sysc in types}        # per system: epoch index, satellite, padded text
+    rec_lines, rec_epoch = [], []                        # every satellite record and its epoch's index
     width = {sysc: 16 * len(codes) for sysc, codes in types.items()}
     i += 1
     n = len(lines)
@@ -383,44 +439,69 @@ def _read_obs3(path: Path, lines: list, version: str) -> RinexObservations:
         sec = line[18:29]
         week, tow = gps_week_tow(yy, mo, dd, hh, mi, _seconds_ns(sec))
         tags.append(sec.strip())
-        m = len(epochs)
-        for rec in lines[i + 1:i + 1 + count]:
-            r = recs.get(rec[:1])
-            if r is None:
-                continue
-            r[0].append(m)
-            r[1].append(rec[:3].replace(" ", "0"))
-            r[2].append(rec[3:3 + width[rec[0]]].ljust(width[rec[0]]))
+        block = lines[i + 1:i + 1 + count]
+        rec_lines += block
+        rec_epoch += [len(epochs)] * len(block)
         i += 1 + count
         epochs.append((week, tow))
     if not epochs:
         raise ValueError(f"{path} holds no observation epochs")
+    # per system: epoch index, satellite, the record's text padded to the system's width
+    letters = np.array([r[:1] for r in rec_lines], dtype="<U1")
+    rec_epoch = np.array(rec_epoch, dtype=int)
+    recs = {}
+    for sysc in read:
+        w = width[sysc]
+        idx = np.flatnonzero(letters == sysc).tolist()
+        recs[sysc] = (rec_epoch[idx], [rec_lines[k][:3].replace(" ", "0") for k in idx],
+                      [rec_lines[k][3:3 + w].ljust(w) for k in idx])
     sats = np.array(sorted({s_ for r in recs.values() for s_ in r[1]}), dtype="<U3")
     if sats.size == 0:
         raise ValueError(f"{path} holds no observations")
     col = {p: j for j, p in enumerate(sats)}
     week0 = epochs[0][0]
     tow_arr = np.array([t + (w - week0) * SECONDS_PER_WEEK for w, t in epochs])
-    cube = np.full((len(epochs), len(sats), len(all_codes)), np.nan)
+    cube = np.full((len(epochs), len(sats), len(cube_codes)), np.nan)
     for sysc, (ms, ss, texts) in recs.items():
-        if not ms:
+        if not len(ms) or not read[sysc]:
             continue
         k = len(types[sysc])
         # each observation: 14 characters of value, then the LLI and signal-strength flags
-        f = np.frombuffer("".join(texts).encode("ascii", "replace"), dtype="S16").reshape(len(ms), k)
-        f = np.char.strip(f.astype("S14"))
+        u = np.frombuffer("".join(texts).encode("ascii", "replace"), dtype=np.uint8).reshape(len(ms), k, 16)
+        if len(read[sysc]) < k:
+            u = u[:, read[sysc], :]
         try:
-            vals = np.where(f == b"", b"nan", f).astype(float)
+            vals = _obs_values(u.reshape(-1, 16)).reshape(len(ms), len(read[sysc]))
         except ValueError as e:
             raise ValueError(f"{path}: an observation of system {sysc} is not a number ({e})") from None
-        cube[np.array(ms)[:, None], np.array([col[x] for x in ss])[:, None], np.array(slot[sysc])[None, :]] = vals
-    data = {t: cube[:, :, k].copy() for k, t in enumerate(all_codes)}
+        cube[ms[:, None], np.array([col[x] for x in ss])[:, None], np.array(slot[sysc])[None, :]] = vals
+    data = {t: cube[:, :, k].copy() for k, t in enumerate(cube_codes)}
     return RinexObservations(path=path, marker=marker, approx_position=approx, obs_types=tuple(all_codes),
                              prns=np.array([int(s[1:]) for s in sats]), week=int(week0), tow=tow_arr, data=data,
                              time_tags=tags, interval=interval, sats=sats,
                              systems=np.array([s[0] for s in sats]),
                              obs_types_by_system={k: tuple(v) for k, v in types.items()}, version=version,
-                             antenna_delta_hen=delta)
+                             antenna_delta_hen=delta,
+                             codes_read=None if wanted is None else {k: tuple(v) for k, v in wanted.items()})
+
+
+def _obs_values(table: np.ndarray) -> np.ndarray:
+    """RINEX observation values of a (N, 16) byte table of fields (F14.3, then the two flags); blank: NaN.
+
+    Only the fields that hold a value are converted (a third of a mixed file's are blank).
+    """
+    words = np.ascontiguousarray(table).view(np.uint64)                 # (N, 2): 16 bytes as two words
+    spaces = np.frombuffer(b" " * 8, np.uint64)[0]
+    six = np.frombuffer(b" " * 6 + b"\0\0", np.uint64)[0]              # the value's last 6 characters
+    given = ~((words[:, 0] == spaces) & ((words[:, 1] & np.frombuffer(b"\xff" * 6 + b"\0\0", np.uint64)[0]) == six))
+    out = np.full(len(table), np.nan)
+    try:
+        # (numpy's conversion skips the blanks around a number, as float() does)
+        out[given] = np.ascontiguousarray(table[given, :14]).view("S14").ravel().astype(float)
+    except ValueError:          # blanks other than spaces, or not a number: the strict path decides
+        f = np.char.strip(np.ascontiguousarray(table[:, :14]).view("S14").ravel())
+        out = np.where(f == b"", b"nan", f).astype(float)
+    return out
 
 
 # ---- navigation -----------------------------------------------------------------------------
@@ -511,16 +592,35 @@ class BroadcastEphemerides:
         return float(self.toe.min()), float(self.toe.max())
 
 
-def read_nav(path) -> BroadcastEphemerides:
+def read_nav(path, *, systems: str | None = None, window=None) -> BroadcastEphemerides:
     """Read a navigation file: RINEX 2 GPS (with georinex) or RINEX 3/4 mixed (GPS, BeiDou, Galileo; own reader).
 
     GLONASS, SBAS, QZSS and NavIC records of mixed files are skipped (GLONASS
     broadcasts a state vector, not Keplerian elements).
 
+    Parameters
+    ----------
+    path : path
+    systems : str, optional
+        Keep only the records of these systems (``"G"``, ``"GC"``, ``"GEC"``, …); default all.
+    window : (start, end), optional
+        Keep only the records whose reference time ``toe`` (GPS time) lies in this closed
+        interval; ``start`` and ``end`` are anything :class:`numpy.datetime64` takes
+        (``"2022-01-01T00:00"``, ``datetime.datetime``). Default: every record.
+
+    The records left out are recognised by their epoch line, system letter and toe
+    field, and their other 29 numbers are never converted: a day's mixed file is read
+    several times faster for an hour of observations. Kept records are the same
+    numbers as in a full read, on the same GPS week ``week`` (that of the whole
+    file), so fixes computed from them are identical as long as the window covers every
+    ``toe`` the fix may use (:func:`mcsensors.gnss.prepare_epochs` reads with the
+    observations' span widened by the two hours an ephemeris is used for).
+
     Raises
     ------
     ValueError
-        If it cannot be read or it holds no GPS (RINEX 2) or no GPS/BeiDou/Galileo ephemeris.
+        If it cannot be read or it holds no GPS (RINEX 2) or no GPS/BeiDou/Galileo ephemeris
+        (within ``window``, of ``systems``); if ``systems`` or ``window`` is not valid.
 
     Examples
     --------
@@ -529,6 +629,7 @@ def read_nav(path) -> BroadcastEphemerides:
     >>> len(nav), nav.week, nav.alpha.tolist()
     (162, 1316, [1.118e-08, 1.49e-08, -5.96e-08, -5.96e-08])
     """
+    systems, window = _nav_selection(systems, window)
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"RINEX navigation file {path} does not exist")
@@ -538,7 +639,7 @@ def read_nav(path) -> BroadcastEphemerides:
         if head[20:21] != "N":
             raise ValueError(f"{path} is RINEX {head[:9].strip()} type {head[20:21]!r}, not a navigation file "
                              "(type 'N')")
-        return _read_nav3(path, raw)
+        return _read_nav3(path, raw, systems, window)
     text = raw.decode("ascii", errors="replace")
     if "RINEX VERSION" not in head or not head[:9].strip().startswith("2") or head[20:21] not in ("N", "G"):
         raise ValueError(f"{path} is not a RINEX 2 GPS navigation file (type 'N' in the first line)")
@@ -580,13 +681,87 @@ def read_nav(path) -> BroadcastEphemerides:
     order = np.lexsort((toe, np.array([int(svs[s][1:]) for s in si])))
     prn = np.array([int(svs[s][1:]) for s in si])[order]
     g = {k: v[order] for k, v in col.items()}
-    return BroadcastEphemerides(
+    nav = BroadcastEphemerides(
         path=path, prn=prn, week=week0, toc=toc[order], toe=toe[order], toe_sow=g["Toe"],
         af0=g["SVclockBias"], af1=g["SVclockDrift"], af2=g["SVclockDriftRate"], iode=g["IODE"],
         crs=g["Crs"], dn=g["DeltaN"], m0=g["M0"], cuc=g["Cuc"], e=g["Eccentricity"], cus=g["Cus"],
         sqrt_a=g["sqrtA"], cic=g["Cic"], omega0=g["Omega0"], cis=g["Cis"], i0=g["Io"], crc=g["Crc"],
         omega=g["omega"], omega_dot=g["OmegaDot"], idot=g["IDOT"], tgd=g["TGD"], health=g["health"],
         sv_accuracy=g["SVacc"], alpha=iono[:4].copy(), beta=iono[4:].copy())
+    if systems is None and window is None:
+        return nav
+    keep = _keep_records(nav.system, nav.toe, week0, systems, window)
+    if not keep.any():
+        raise ValueError(_no_records_message(path, systems, window))
+    return _subset_records(nav, keep)
+
+
+#: The per-record arrays of :class:`BroadcastEphemerides`.
+_PER_RECORD = ("prn", "toc", "toe", "toe_sow", "af0", "af1", "af2", "iode", "crs", "dn", "m0", "cuc", "e", "cus",
+               "sqrt_a", "cic", "omega0", "cis", "i0", "crc", "omega", "omega_dot", "idot", "tgd", "health",
+               "sv_accuracy", "sat", "system", "tgd2", "data_source")
+
+
+def _subset_records(nav: BroadcastEphemerides, keep) -> BroadcastEphemerides:
+    """The records ``keep`` (mask or indices) of ``nav``, in their order; week and header values kept."""
+    import dataclasses
+
+    return dataclasses.replace(nav, **{k: getattr(nav, k)[keep] for k in _PER_RECORD})
+
+
+def _nav_selection(systems, window):
+    """``read_nav``'s ``systems`` and ``window``, checked: (letters or None, (start, end) datetime64[ns] or None)."""
+    if systems is not None:
+        if not isinstance(systems, str) or not systems.strip():
+            raise ValueError(f"systems must be a string of system letters such as 'G', 'GC' or 'GEC', got {systems!r}")
+        systems = "".join(dict.fromkeys(systems.strip().upper()))
+        bad = [c for c in systems if c not in _KEPLER_SYSTEMS]
+        if bad:
+            raise ValueError(f"systems {bad} have no Keplerian records to read: use G (GPS), C (BeiDou) and "
+                             f"E (Galileo), e.g. systems='GEC'")
+    if window is not None:
+        example = "window=('2022-01-01T00:00', '2022-01-01T01:00') (GPS time)"
+        if isinstance(window, (str, bytes)) or not hasattr(window, "__len__") or len(window) != 2:
+            raise ValueError(f"window must be a pair (start, end), e.g. {example}; got {window!r}")
+        ends = []
+        for t in window:
+            if not isinstance(t, (str, _dt.date, np.datetime64)):
+                raise ValueError(f"window times must be dates and times (str, datetime or numpy.datetime64), "
+                                 f"e.g. {example}; got {t!r}")
+            try:
+                ends.append(np.datetime64(t, "ns"))
+            except (TypeError, ValueError) as e:
+                raise ValueError(f"window time {t!r} is not a date and time ({e}); e.g. {example}") from None
+        if np.isnat(ends[0]) or np.isnat(ends[1]) or ends[1] < ends[0]:
+            raise ValueError(f"window {window!r}: start and end must be times and the end not before the start, "
+                             f"e.g. {example}")
+        window = tuple(ends)
+    return systems, window
+
+
+def _keep_records(system, toe, week0, systems, window) -> np.ndarray:
+    """Mask of the records of ``systems`` whose toe (s of GPS week ``week0``) is within ``window``."""
+    keep = np.ones(len(system), bool) if systems is None else np.isin(system, list(systems))
+    if window is not None:
+        lo, hi = _window_seconds(window, week0)
+        keep &= (toe >= lo) & (toe <= hi)
+    return keep
+
+
+def _window_seconds(window, week0):
+    """The window's ends in seconds of GPS week ``week0``."""
+    gps0 = np.datetime64("1980-01-06T00:00:00", "ns") + np.timedelta64(int(week0) * 7, "D")
+    return tuple((w - gps0).astype("int64") / 1e9 for w in window)
+
+
+def _no_records_message(path, systems, window) -> str:
+    what = ", ".join(_SYSTEM_NAMES[c] for c in systems) if systems else "GPS, BeiDou or Galileo"
+    when = f" with toe from {window[0]} to {window[1]} GPST" if window is not None else ""
+    return (f"{path} holds no {what} ephemeris{when}; pass the systems and times of the observations "
+            f"(or no systems/window to read every record)")
+
+
+_SYSTEM_NAMES = {"G": "GPS", "C": "BeiDou", "E": "Galileo"}
 
 
 def _f(text: str) -> float:
@@ -595,11 +770,15 @@ def _f(text: str) -> float:
 
 
 _HOURS = "ABCDEFGHIJKLMNOPQRSTUVWX"
-_RECORD3 = re.compile(r"^[GCE][ 0-9][0-9] [12][0-9]{3} ", re.MULTILINE)
+_RECORD3 = r"^[GCE][ 0-9][0-9] [12][0-9]{3} "       # (compiled only when needed: the slower path)
 
 
-def _read_nav3(path: Path, raw: bytes) -> BroadcastEphemerides:
-    """RINEX 3.0x / 4.0x navigation file: the Keplerian records of GPS, BeiDou and Galileo."""
+def _read_nav3(path: Path, raw: bytes, systems=None, window=None) -> BroadcastEphemerides:
+    """RINEX 3.0x / 4.0x navigation file: the Keplerian records of GPS, BeiDou and Galileo.
+
+    ``systems``, ``window``: checked by :func:`_nav_selection`; records outside them are
+    dropped before their numbers are converted.
+    """
     hdr_end = raw.find(b"END OF HEADER")
     fast = None
     if raw[:9].strip().startswith(b"3") and hdr_end > 0:
@@ -648,7 +827,7 @@ def _read_nav3(path: Path, raw: bytes) -> BroadcastEphemerides:
     if not v4:         # RINEX 3: find the GPS, BeiDou, Galileo records directly (GLONASS, SBAS… skipped unread)
         start = text.index("\n", text.index("END OF HEADER")) + 1
         if fast is None:
-            for m in _RECORD3.finditer(text, start):
+            for m in re.compile(_RECORD3, re.MULTILINE).finditer(text, start):
                 block = [ln.rstrip("\r") for ln in text[m.start():m.start() + 800].split("\n", 8)[:8]]
                 if all(ln[:4] == "    " for ln in block[1:]):
                     recs.append(_nav_record(block))
@@ -688,34 +867,59 @@ def _read_nav3(path: Path, raw: bytes) -> BroadcastEphemerides:
         else:
             i += 1
     if fast is not None:
-        sat, cal, fields = fast
+        sat, cal, table, starts = fast
+
+        def fields_of(idx):
+            return _fast_fields(table, starts[idx])
+
+        def field_of(idx, k):
+            # field k of the records: line (k + 1) // 4, column 4 + 19 × ((k + 1) % 4)
+            ln, c = (k + 1) // 4, 4 + 19 * ((k + 1) % 4)
+            return np.ascontiguousarray(table[starts[idx] + ln, c:c + 19]).tobytes()
     else:
         recs = [r for r in recs if r is not None]
         sat = np.array([r[0] for r in recs], dtype="<U3")
         cal = np.array([r[1] for r in recs], dtype=int).reshape(-1, 6)
-        fields = "".join(r[2] for r in recs).encode("ascii", "replace")
+        all_fields = np.frombuffer("".join(r[2] for r in recs).encode("ascii", "replace"), dtype="S589")
+
+        def fields_of(idx):
+            return all_fields[idx].tobytes()
+
+        def field_of(idx, k):
+            return all_fields[idx].view("S19").reshape(-1, 31)[:, k].tobytes()
     if len(sat) == 0:
         raise ValueError(f"{path} holds no GPS, BeiDou or Galileo ephemeris")
-    system = np.array([s_[0] for s_ in sat], dtype="<U1")
-    # all values at once: 31 fixed-width fields of 19 characters per record
-    fields = fields.replace(b"D", b"E").replace(b"d", b"e")
-    raw = np.char.strip(np.frombuffer(fields, dtype="S19"))
-    try:
-        v = np.where(raw == b"", b"nan", raw).astype(float).reshape(len(sat), 31)
-    except ValueError as e:
-        raise ValueError(f"{path}: a navigation record holds a field that is not a number ({e})") from None
-    # the record's epoch (toc) in its system's time, as GPS time
+    system = sat.astype("<U1")
+    # the record's epoch (toc) in its system's time; the week the times count from is the whole file's
     days = _days_since_gps_epoch(cal[:, 0], cal[:, 1], cal[:, 2])
     secs = cal[:, 3] * 3600.0 + cal[:, 4] * 60.0 + cal[:, 5]
-    bds = system == "C"
-    week_sys = v[:, 21].astype(int)
-    week_gps = np.where(bds, week_sys + BDT_WEEK_OFFSET, week_sys)
     week0 = int((days // 7).min())
-    toc = (days - 7 * week0) * 86400.0 + secs - np.where(bds, BDT_MINUS_GPST, 0.0)
-    toe = v[:, 11] + (week_gps - week0) * SECONDS_PER_WEEK - np.where(bds, BDT_MINUS_GPST, 0.0)
-    toe = np.where(toe - toc > SECONDS_PER_WEEK / 2, toe - SECONDS_PER_WEEK, toe)
-    toe = np.where(toc - toe > SECONDS_PER_WEEK / 2, toe + SECONDS_PER_WEEK, toe)
-    prn = np.array([int(s_[1:]) for s_ in sat])
+    if systems is not None or window is not None:
+        keep = np.ones(len(sat), bool) if systems is None else np.isin(system, list(systems))
+        if window is not None and keep.any():
+            # Only toe (field 11) of the candidates is converted to decide, then the week (field 21)
+            # of those whose toe can fall in the window: toe is toe_sow (GPS time) plus whole weeks.
+            k = np.flatnonzero(keep)
+            toe_sow = _numbers(path, field_of(k, 11))
+            lo, hi = _window_seconds(window, week0)
+            if hi - lo < SECONDS_PER_WEEK - 1.0:
+                r = np.mod(toe_sow - np.where(system[k] == "C", BDT_MINUS_GPST, 0.0) - lo, SECONDS_PER_WEEK)
+                near = (r <= hi - lo + 1e-3) | (r >= SECONDS_PER_WEEK - 1e-3)
+                k, toe_sow = k[near], toe_sow[near]
+            week_f = _numbers(path, field_of(k, 21))
+            _, toe = _toc_toe(system[k], days[k], secs[k], toe_sow, week_f, week0)
+            keep[:] = False
+            keep[k] = (toe >= lo) & (toe <= hi)
+        idx = np.flatnonzero(keep)
+        if idx.size == 0:
+            raise ValueError(_no_records_message(path, systems, window))
+        sat, system, days, secs = sat[idx], system[idx], days[idx], secs[idx]
+    else:
+        idx = slice(None)
+    # all values at once: 31 fixed-width fields of 19 characters per record
+    v = _numbers(path, fields_of(idx)).reshape(len(sat), 31)
+    toc, toe = _toc_toe(system, days, secs, v[:, 11], v[:, 21], week0)
+    prn = (np.ascontiguousarray(sat, dtype="<U3").view(np.uint32).reshape(-1, 3)[:, 1:].astype(int) - 48) @ [10, 1]
     order = np.lexsort((toe, prn, system))
     v, sat, system, prn, toc, toe = v[order], sat[order], system[order], prn[order], toc[order], toe[order]
     src = np.where(system == "E", np.nan_to_num(v[:, 20]), 0).astype(int)
@@ -740,23 +944,57 @@ def _days_since_gps_epoch(year, month, day) -> np.ndarray:
     return (d - np.datetime64("1980-01-06", "D")).astype(int)
 
 
+def _numbers(path, fields: bytes) -> np.ndarray:
+    """Fixed-width RINEX numbers (19 characters each, ``D`` or ``E`` exponents, blank: NaN) as floats."""
+    u = np.frombuffer(bytearray(fields.replace(b"D", b"E").replace(b"d", b"e")), dtype=np.uint8).reshape(-1, 19)
+    u[(u <= 32).all(axis=1), :3] = np.frombuffer(b"nan", np.uint8)        # blank: not given
+    try:
+        return u.view("S19").ravel().astype(float)     # (the conversion skips the blanks around a number)
+    except ValueError as e:
+        raise ValueError(f"{path}: a navigation record holds a field that is not a number ({e})") from None
+
+
+def _toc_toe(system, days, secs, toe_sow, week_field, week0):
+    """toc and toe in GPS seconds of GPS week ``week0`` (BeiDou's converted from BDT)."""
+    bds = system == "C"
+    with np.errstate(invalid="ignore"):
+        week_sys = week_field.astype(int)
+    week_gps = np.where(bds, week_sys + BDT_WEEK_OFFSET, week_sys)
+    toc = (days - 7 * week0) * 86400.0 + secs - np.where(bds, BDT_MINUS_GPST, 0.0)
+    toe = toe_sow + (week_gps - week0) * SECONDS_PER_WEEK - np.where(bds, BDT_MINUS_GPST, 0.0)
+    toe = np.where(toe - toc > SECONDS_PER_WEEK / 2, toe - SECONDS_PER_WEEK, toe)
+    toe = np.where(toc - toe > SECONDS_PER_WEEK / 2, toe + SECONDS_PER_WEEK, toe)
+    return toc, toe
+
+
+def _fast_fields(table: np.ndarray, starts: np.ndarray) -> bytes:
+    """The 31 value fields (589 characters) of the records starting at lines ``starts`` of ``table``."""
+    rows = np.concatenate([table[starts, 23:80],
+                           table[starts[:, None] + np.arange(1, 8)[None, :], 4:80].reshape(len(starts), -1)], axis=1)
+    return np.ascontiguousarray(rows).tobytes()
+
+
 def _fast_records3(raw: bytes, start: int):
     """GPS/BeiDou/Galileo records of a RINEX 3 navigation body whose lines are all 80 characters, at once.
 
-    Returns (sats, calendar epochs (K, 6), the records' value fields as bytes) or None when the
-    lines are not uniform (then the record-by-record path reads the file).
+    Returns (sats, calendar epochs (K, 6), the body as a (lines, 81) byte table, the first line
+    of each record) or None when the lines are not uniform (then the record-by-record path reads
+    the file). :func:`_fast_fields` takes the value fields of chosen records from the table.
     """
-    body = raw[start:]
-    if body.endswith(b"\n"):
-        body = body[:-1]
-    n = (len(body) + 1) // 81
-    if n == 0 or (len(body) + 1) % 81 or b"\r" in body[:200]:
+    size = len(raw) - start
+    if raw.endswith(b"\n"):
+        a = np.frombuffer(raw, dtype=np.uint8, offset=start)          # (no copy of the body)
+    else:
+        a = np.frombuffer(raw[start:] + b"\n", dtype=np.uint8)
+        size += 1
+    n = size // 81
+    if n == 0 or size % 81 or b"\r" in raw[start:start + 200]:
         return None
-    a = np.frombuffer(body + b"\n", dtype=np.uint8).reshape(n, 81)
+    a = a.reshape(n, 81)
     if not (a[:, 80] == 10).all():
         return None
     first = a[:, 0]
-    starts = np.flatnonzero(np.isin(first, np.frombuffer(b"GCE", np.uint8)))
+    starts = np.flatnonzero((first == ord("G")) | (first == ord("C")) | (first == ord("E")))
     if starts.size == 0:
         return None
     starts = starts[starts + 7 < n]
@@ -767,11 +1005,17 @@ def _fast_records3(raw: bytes, start: int):
     sats = head[:, :3].copy()
     sats[sats == 32] = 48                                            # "G 5" -> "G05"
     sats = sats.view("S3").ravel().astype("<U3")
-    cal = np.stack([head[:, k:k + w].copy().view(f"S{w}").ravel().astype(int)
-                    for k, w in ((4, 4), (9, 2), (12, 2), (15, 2), (18, 2), (21, 2))], axis=1)
-    rows = np.concatenate([head[:, 23:80], a[starts[:, None] + np.arange(1, 8)[None, :], 4:80].reshape(len(starts), -1)],
-                          axis=1)
-    return sats, cal, np.ascontiguousarray(rows).tobytes()
+    d = head[:, 4:23].astype(np.int64) - 48          # 'YYYY MM DD hh mm ss' as digits
+    if ((d[:, _EPOCH_DIGITS] >= 0) & (d[:, _EPOCH_DIGITS] <= 9)).all():
+        cal = np.stack([d[:, 0] * 1000 + d[:, 1] * 100 + d[:, 2] * 10 + d[:, 3]]
+                       + [d[:, k] * 10 + d[:, k + 1] for k in (5, 8, 11, 14, 17)], axis=1)
+    else:                                             # blank-padded numbers: convert the text
+        cal = np.stack([head[:, k:k + w].copy().view(f"S{w}").ravel().astype(int)
+                        for k, w in ((4, 4), (9, 2), (12, 2), (15, 2), (18, 2), (21, 2))], axis=1)
+    return sats, cal, a, starts
+
+
+_EPOCH_DIGITS = [0, 1, 2, 3, 5, 6, 8, 9, 11, 12, 14, 15, 17, 18]
 
 
 def _nav_record(block: list):

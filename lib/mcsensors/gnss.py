@@ -49,6 +49,13 @@ import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
+if __name__ == "__main__":          # python -m mcsensors.gnss: a program of small least-squares problems
+    import os
+
+    # one BLAS thread: OpenBLAS would otherwise start a thread per core when numpy is imported
+    # (30-50 ms of CPU here), and none of these matrices is large enough to use them
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
 import numpy as np
 
 from ._rinex import (
@@ -929,7 +936,7 @@ def random_constellation(receiver_pos, n_sats: int, *, rng: np.random.Generator,
 
 # ---- broadcast ephemeris ---------------------------------------------------------------------------
 
-def read_rinex_obs(path) -> RinexObservations:
+def read_rinex_obs(path, *, codes=None) -> RinexObservations:
     """Read a RINEX observation file (2.10/2.11 GPS; 3.0x/4.0x every system), keeping the time tags exact.
 
     Plain, gzip, zip or Hatanaka-compressed. RINEX 3 data are keyed by the
@@ -955,16 +962,34 @@ def read_rinex_obs(path) -> RinexObservations:
     >>> tl = read_rinex_obs(datasets.load_tlse_2022().obs)
     >>> tl.version, tl.obs_types_by_system["C"][:3], [str(s) for s in tl.sats[:2]]
     ('3.05', ('C2I', 'C6I', 'C7I'), ['C05', 'C06'])
+
+    Only what a fix needs (``codes``: the systems and observables to convert; RINEX 3/4):
+
+    >>> part = read_rinex_obs(datasets.load_tlse_2022().obs, codes={"G": "C1C", "C": "C2I"})
+    >>> sorted(part.data), sorted(set(part.systems.tolist())), bool(np.array_equal(
+    ...     part["C2I"], tl["C2I"][:, np.isin(tl.sats, part.sats)], equal_nan=True))
+    (['C1C', 'C2I'], ['C', 'G'], True)
     """
-    return _read_obs(path)
+    return _read_obs(path, codes=codes)
 
 
-def read_rinex_nav(path) -> BroadcastEphemerides:
+def read_rinex_nav(path, *, systems: str | None = None, window=None) -> BroadcastEphemerides:
     """Read a navigation file: broadcast ephemerides and ionosphere coefficients.
 
     RINEX 2 GPS files with georinex; RINEX 3/4 mixed files (GPS, BeiDou, Galileo
     records; GPSA/GPSB, BDSA/BDSB, GAL coefficients) with the course's own reader,
     times converted to GPS time (BeiDou: BDT + 14 s).
+
+    Parameters
+    ----------
+    path : path
+    systems : str, optional
+        Only the records of these systems (``"GEC"``, …); default every one.
+    window : (start, end), optional
+        Only the records whose ``toe`` (GPS time) is in ``[start, end]``
+        (``numpy.datetime64`` or ISO strings); default every record. The others are
+        skipped by their epoch line before their numbers are converted (see
+        :func:`mcsensors._rinex.read_nav`); the kept ones are exactly those of a full read.
 
     Returns
     -------
@@ -981,8 +1006,12 @@ def read_rinex_nav(path) -> BroadcastEphemerides:
     >>> mixed = read_rinex_nav(datasets.load_tlse_2022().nav)
     >>> sorted(set(mixed.system.tolist())), mixed.bds_alpha.tolist()
     (['C', 'E', 'G'], [1.4901e-08, 7.4506e-09, -4.1723e-07, 7.1526e-07])
+    >>> hour = read_rinex_nav(datasets.load_tlse_2022().nav, systems="GC",
+    ...                       window=("2021-12-31T22:00", "2022-01-01T03:00"))
+    >>> len(mixed), len(hour), sorted(set(hour.system.tolist())), hour.week == mixed.week
+    (7153, 199, ['C', 'G'], True)
     """
-    return _read_nav(path)
+    return _read_nav(path, systems=systems, window=window)
 
 
 def read_sp3(path) -> PreciseOrbits:
@@ -1037,11 +1066,14 @@ def _select_ephemeris(nav: BroadcastEphemerides, prn, t, allowed=None) -> np.nda
     healthy = _healthy(nav)
     if allowed is not None:
         healthy = healthy & allowed
-    for p in np.unique(sat[ok]):
+    rows = np.flatnonzero(ok)
+    # satellites as small integers once, instead of comparing strings per satellite
+    names, which = np.unique(sat[rows], return_inverse=True)
+    for n_, p in enumerate(names):
         k = np.flatnonzero((nav.sat == p) & healthy)
         if k.size == 0:
             continue
-        sel = np.flatnonzero(ok & (sat == p))
+        sel = rows[which == n_]
         dt = np.abs(t[sel, None] - nav.toe[None, k])
         # nearest toe; on a tie the later record, as RTKLIB
         j = dt.shape[1] - 1 - np.argmin(dt[:, ::-1], axis=1)
@@ -1065,8 +1097,13 @@ def is_bds_geo(sat) -> np.ndarray:
     [True, False, False, True]
     """
     s = _sat_ids(sat)
-    num = np.array([int(x[1:]) for x in np.ravel(s)]).reshape(s.shape)
-    return (np.char.startswith(s, "C")) & ((num <= 5) | (num >= 59))
+    u = np.ascontiguousarray(s).view(np.uint32).reshape(s.shape + (3,))    # the characters' code points
+    digits = u[..., 1:] - 48
+    if (digits <= 9).all():                 # (unsigned: also catches characters below '0')
+        num = digits[..., 0].astype(int) * 10 + digits[..., 1]
+    else:                                   # identifiers not of the form 'C05'
+        num = np.array([int(x[1:]) for x in np.ravel(s)]).reshape(s.shape)
+    return (u[..., 0] == ord("C")) & ((num <= 5) | (num >= 59))
 
 
 def _kepler(nav: BroadcastEphemerides, idx: np.ndarray, t: np.ndarray, tgd=True):
@@ -1602,6 +1639,58 @@ def _as_nav(nav) -> BroadcastEphemerides:
     return nav if isinstance(nav, BroadcastEphemerides) else read_rinex_nav(nav)
 
 
+def _obs_for(obs, systems, code) -> RinexObservations:
+    """The observations of a fix: from a path, only the pseudoranges it uses are converted.
+
+    RINEX 3/4 files are read with ``codes=`` the systems' code observables (the defaults or
+    ``code``); the values are those of a full read. Whatever cannot be decided that way
+    (unusual arguments, a system or code the file lacks) takes a full read, whose errors say what to do.
+    """
+    if isinstance(obs, RinexObservations):
+        return obs
+    sys_ = "G" if systems is None else systems
+    if not (isinstance(sys_, str) and sys_ and set(sys_.upper()) <= set("GCE")):
+        return read_rinex_obs(obs)
+    sys_ = "".join(dict.fromkeys(sys_.upper()))
+    if code is None:
+        wanted = {c: DEFAULT_CODES[c] for c in sys_}
+    elif isinstance(code, str) and len(code) == 3:
+        wanted = {c: code for c in sys_}
+    elif isinstance(code, dict) and set(code) <= set("GCE") and all(
+            isinstance(k, str) and len(k) == 3 for k in code.values()):
+        wanted = {c: code.get(c, DEFAULT_CODES[c]) for c in sys_}
+    else:                           # (RINEX 2 names such as "C1", or a bad argument)
+        return read_rinex_obs(obs)
+    try:
+        part = _read_obs(obs, codes=wanted)
+    except ValueError:
+        return read_rinex_obs(obs)
+    if part.codes_read is None:     # RINEX 2: read whole anyway
+        return part
+    if not set(sys_) <= set(part.systems.tolist()) or any(
+            k in part.obs_types_by_system.get(c, ()) and k not in part.data for c, k in wanted.items()):
+        return read_rinex_obs(obs)
+    return part
+
+
+def _nav_for(nav, obs: RinexObservations, systems: str) -> tuple[BroadcastEphemerides, bool]:
+    """The navigation data a fix of ``obs`` can use, and whether only part of the file was read.
+
+    From a path, only the records of ``systems`` whose toe is within ``_MAX_DTOE`` of an
+    epoch (and a minute more, against rounding) are read: :func:`_select_ephemeris`
+    never takes another, so the fixes are those of a full read. If that leaves nothing
+    (a file of another day), the whole file is read, for the error that says so.
+    """
+    if isinstance(nav, BroadcastEphemerides):
+        return nav, False
+    t = obs.datetimes
+    pad = np.timedelta64(int(_MAX_DTOE) + 60, "s")
+    try:
+        return _read_nav(nav, systems=systems, window=(t.min() - pad, t.max() + pad)), True
+    except ValueError:
+        return read_rinex_nav(nav), False
+
+
 def _fmt_week_tow(week, tow):
     t = np.datetime64("1980-01-06T00:00:00", "s") + np.timedelta64(int(week) * 7, "D") \
         + np.timedelta64(int(round(float(tow))), "s")
@@ -1683,9 +1772,10 @@ def prepare_epochs(obs, nav, *, code=None, systems: str | None = None) -> EpochD
     ({'G': 'C1C', 'C': 'C2I'}, (120, 23))
     """
     obs = _as_obs(obs)
-    nav = _as_nav(nav)
     systems = _parse_systems(systems, obs)
     codes = _resolve_codes(code, systems, obs)
+    nav_arg = nav
+    nav, partial = _nav_for(nav, obs, systems)
     cols = np.flatnonzero(np.isin(obs.systems, list(systems)))
     sats = obs.sats[cols]
     sys_s = obs.systems[cols]
@@ -1712,6 +1802,8 @@ def prepare_epochs(obs, nav, *, code=None, systems: str | None = None) -> EpochD
         gd_fld[here] = fld or ""
     ok = idx >= 0
     if not ok.any():
+        if partial:
+            nav = read_rinex_nav(nav_arg)          # (the whole file's time span for the message)
         first = _fmt_week_tow(obs.week, obs.tow[0])
         lo, hi = nav.time_span
         raise ValueError(
@@ -2071,7 +2163,7 @@ def single_point_positions(obs_path, nav_path, *, iono: bool = True, tropo: bool
     ('GEC', (120, 2), 18, True)
     """
     _check_weights_mask(weights, elevation_mask_deg)
-    obs_ = _as_obs(obs_path)
+    obs_ = _obs_for(obs_path, systems, code)
     order = _parse_systems(systems, obs_)
     ep = prepare_epochs(obs_, nav_path, code=code, systems=order)
     if iono and not (np.isfinite(ep.alpha).all() and np.isfinite(ep.beta).all()):
@@ -2409,3 +2501,113 @@ def measure(t, p, grade="C/A", *, rng: np.random.Generator, bias0=None, rate_hz:
     # white_noise takes a density: per-sample std = density / sqrt(dt)
     n_p = noise.white_noise(len(tg), np.asarray(g.noise_std) * np.sqrt(dt), dt, rng=rng)
     return Measurement(t=tg, p_gps=pt + bias + n_p, p_true=pt, bias=bias, grade=g)
+
+
+# ---- command line ----------------------------------------------------------------------------------------
+
+def _format_positions(sol: PositionSolutions, header: str) -> str:
+    """Fixes as text, one line per epoch with a fix, in the layout of RTKLIB's ``xyz`` output (GPST)."""
+    t = np.datetime64("1980-01-06T00:00:00", "ns") + np.timedelta64(int(sol.week) * 7, "D") \
+        + np.round(sol.times * 1e9).astype("int64").astype("timedelta64[ns]")
+    stamps = np.datetime_as_string(t, unit="ms")
+    ok = np.isfinite(sol.positions[:, 0])
+    lines = [f"% {header}",
+             f"% {'GPST':<23s} {'x-ecef(m)':>14s} {'y-ecef(m)':>14s} {'z-ecef(m)':>14s} {'ns':>3s} {'pdop':>6s}"]
+    for m in np.flatnonzero(ok):
+        x, y, z = sol.positions[m]
+        lines.append(f"{stamps[m].replace('-', '/').replace('T', ' ')} {x:14.4f} {y:14.4f} {z:14.4f} "
+                     f"{int(sol.n_sats[m]):3d} {sol.dop.pdop[m]:6.2f}")
+    return "\n".join(lines) + "\n"
+
+
+_USAGE = """usage: python -m mcsensors.gnss spp OBS NAV [--systems G] [--weights elevation|ura|none] [--mask 15]
+                                  [--no-iono] [--no-tropo] [--raim] [-o FILE]
+
+Single-point positioning of RINEX files (mcsensors.gnss.single_point_positions): one line per epoch
+with a fix (GPST, ECEF x y z in m, satellites used, PDOP), on standard output or in FILE.
+
+  OBS               RINEX observation file (2.1x, 3.0x, 4.0x; plain, gzip, zip, Hatanaka)
+  NAV               RINEX navigation file of the same day
+  --systems G       systems to use: G, C, E, GC, GEC, ... (default G)
+  --weights W       elevation (default), ura (also the broadcast accuracy, as RTKLIB), none
+  --mask DEG        elevation mask in degrees (default 15)
+  --no-iono         no broadcast ionosphere correction
+  --no-tropo        no Saastamoinen troposphere correction
+  --raim            exclude one faulty satellite per epoch (chi-square test)
+  -o, --output FILE write the fixes to FILE
+"""
+
+
+def _spp_arguments(argv: list) -> dict:
+    """The options of ``spp`` (a small parser: argparse alone takes longer to import and set up than a fix)."""
+    opts = dict(systems="G", weights="elevation", mask=15.0, iono=True, tropo=True, raim=False, output=None)
+    files = []
+    flags = {"--no-iono": ("iono", False), "--no-tropo": ("tropo", False), "--raim": ("raim", True)}
+    valued = {"--systems": "systems", "--weights": "weights", "--mask": "mask", "-o": "output", "--output": "output"}
+    k = 0
+    while k < len(argv):
+        a = argv[k]
+        name, eq, value = a.partition("=") if a.startswith("--") else (a, "", "")
+        if name in flags and not eq:
+            opts[flags[name][0]] = flags[name][1]
+        elif name in valued:
+            if not eq:
+                if k + 1 >= len(argv):
+                    raise ValueError(f"{name} needs a value")
+                k += 1
+                value = argv[k]
+            opts[valued[name]] = value
+        elif a.startswith("-") and a != "-":
+            raise ValueError(f"unknown option {a}")
+        else:
+            files.append(a)
+        k += 1
+    if len(files) != 2:
+        raise ValueError(f"spp takes an observation file and a navigation file, got {len(files)} file names")
+    if opts["weights"] not in ("elevation", "ura", "none"):
+        raise ValueError(f"--weights must be elevation, ura or none, got {opts['weights']!r}")
+    try:
+        opts["mask"] = float(opts["mask"])
+    except ValueError:
+        raise ValueError(f"--mask must be a number of degrees, got {opts['mask']!r}") from None
+    opts["obs"], opts["nav"] = files
+    return opts
+
+
+def _main(argv=None) -> int:
+    """``python -m mcsensors.gnss spp OBS NAV [--systems GEC] …``: the fixes of a RINEX file, as a program.
+
+    The whole-process counterpart of RTKLIB's ``rnx2rtkp`` (``benchmarks/bench_gnss.py`` times
+    the two on the same files): reads the files, runs :func:`single_point_positions` and
+    writes one line per epoch (standard output, or ``-o FILE``). Returns the exit status:
+    0, or 2 with the message on standard error when the arguments or the input are refused.
+    """
+    import sys
+
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if not argv or argv[0] in ("-h", "--help") or "-h" in argv[1:] or "--help" in argv[1:]:
+        sys.stdout.write(_USAGE)
+        return 0 if argv else 2
+    try:
+        if argv[0] != "spp":
+            raise ValueError(f"unknown command {argv[0]!r}: the command is spp")
+        a = _spp_arguments(argv[1:])
+        weights = None if a["weights"] == "none" else a["weights"]
+        sol = single_point_positions(a["obs"], a["nav"], systems=a["systems"], weights=weights,
+                                     elevation_mask_deg=a["mask"], iono=a["iono"], tropo=a["tropo"], raim=a["raim"])
+    except (ValueError, FileNotFoundError) as e:
+        sys.stderr.write(f"python -m mcsensors.gnss spp: {e}\n(python -m mcsensors.gnss --help for the options)\n")
+        return 2
+    header = (f"mcsensors.gnss spp {Path(a['obs']).name} {Path(a['nav']).name}: station {sol.station}, "
+              f"systems {sol.system_order}, weights {a['weights']}, mask {a['mask']:g} deg, "
+              f"iono {a['iono']}, tropo {a['tropo']}, raim {a['raim']}")
+    text = _format_positions(sol, header)
+    if a["output"]:
+        Path(a["output"]).write_text(text)
+    else:
+        sys.stdout.write(text)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(_main())
