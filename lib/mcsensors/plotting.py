@@ -23,7 +23,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["STYLE", "use_style", "allan_band", "time_colorbar", "legend_outside", "legend_overlaps", "param_label"]
+__all__ = ["STYLE", "use_style", "allan_band", "time_colorbar", "legend_outside", "legend_overlaps",
+           "covering_legends", "param_label"]
 
 #: The course's Matplotlib settings: what each lecture's rcParams block used to set, with smaller
 #: titles and legend text so that panels of multi-panel figures keep their titles apart.
@@ -239,31 +240,109 @@ def legend_outside(ax, where="right", **kw):
     return ax.legend(**{**opts, **kw})
 
 
-def _data_boxes(ax, renderer):
-    """Display-space boxes of the axes' data: every line's and collection's points, patches, images."""
-    from matplotlib.transforms import Bbox
+def _segments_cross(a, b, box):
+    """Which segments ``a[i] -> b[i]`` (display coordinates) pass through ``box`` (x0, y0, x1, y1)."""
+    d = b - a
+    t0, t1 = np.zeros(len(a)), np.ones(len(a))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        # Liang-Barsky: the part of each segment inside the four half-planes of the box
+        for p, q in ((-d[:, 0], a[:, 0] - box[0]), (d[:, 0], box[2] - a[:, 0]),
+                     (-d[:, 1], a[:, 1] - box[1]), (d[:, 1], box[3] - a[:, 1])):
+            t = q / p
+            t0 = np.where(p < 0, np.maximum(t0, t), t0)
+            t1 = np.where(p > 0, np.minimum(t1, t), t1)
+            t1 = np.where((p == 0) & (q < 0), -1.0, t1)        # parallel to this side and outside it
+    return np.isfinite(a).all(axis=1) & np.isfinite(b).all(axis=1) & (t0 <= t1)
 
-    boxes, shapes = [], []
+
+def _polylines(path):
+    """The vertices of a display-space path, one array per piece (curves flattened)."""
+    return [v for v in path.to_polygons(closed_only=False) if len(v)]
+
+
+def _shape_hits(path, box, filled, pad=0.0):
+    """How much of a display-space path lies in ``box``: 1 if its outline crosses the box or, filled,
+    it contains the box's centre or a point of a grid over it; else 0."""
+    grown = (box[0] - pad, box[1] - pad, box[2] + pad, box[3] + pad)
+    for v in _polylines(path):
+        if len(v) > 1 and _segments_cross(v[:-1], v[1:], grown).any():
+            return 1
+    if filled:
+        gx, gy = np.meshgrid(np.linspace(box[0], box[2], 9), np.linspace(box[1], box[3], 5))
+        if path.contains_points(np.column_stack([gx.ravel(), gy.ravel()])).any():
+            return 1
+    return 0
+
+
+def _is_filled(artist):
+    face = artist.get_facecolor()
+    face = np.atleast_2d(face) if len(np.shape(face)) else np.zeros((0, 4))
+    return bool(len(face)) and bool(np.any(face[:, 3] > 0)) and getattr(artist, "get_fill", lambda: True)()
+
+
+def _covered(ax, box, renderer, tolerance=0):
+    """Whether the display-space box covers more than ``tolerance`` pieces of the axes' data.
+
+    Only the part of the box inside the axes counts: data outside the axes is not drawn.
+    """
+    from matplotlib.collections import PathCollection
+
+    axbox = ax.get_window_extent(renderer)
+    box = (max(box.x0, axbox.x0), max(box.y0, axbox.y0), min(box.x1, axbox.x1), min(box.y1, axbox.y1))
+    if box[0] >= box[2] or box[1] >= box[3]:
+        return False
+    px = ax.figure.dpi / 72                                              # pixels per point
+    hits = 0
     for line in ax.get_lines():
-        xy = line.get_transform().transform(np.column_stack(line.get_data()).astype(float))
-        xy = xy[np.all(np.isfinite(xy), axis=1)]
-        boxes += [Bbox([p - 1.5, p + 1.5]) for p in xy]          # a marker or line point, a few pixels
+        if not line.get_visible():
+            continue
+        xy = line.get_transform().transform(np.asarray(line.get_xydata(), dtype=float))
+        if line.get_marker() not in (None, "", " ", "None", "none"):
+            h = line.get_markersize() * px / 2
+            ok = np.isfinite(xy).all(axis=1)
+            hits += int(np.sum(ok & (xy[:, 0] + h > box[0]) & (xy[:, 0] - h < box[2])
+                               & (xy[:, 1] + h > box[1]) & (xy[:, 1] - h < box[3])))
         if len(xy) > 1 and line.get_linestyle() not in ("None", "", " ", "none"):
-            # points along each segment, so that a legend sitting on a line between samples counts
-            for a, b in zip(xy[:-1], xy[1:]):
-                n = int(min(np.hypot(*(b - a)) // 3, 200))
-                boxes += [Bbox([p - 1.0, p + 1.0]) for p in a + np.linspace(0, 1, n + 2)[1:-1, None] * (b - a)]
+            h = max(line.get_linewidth() * px / 2, 0.5)
+            grown = (box[0] - h, box[1] - h, box[2] + h, box[3] + h)
+            hits += int(np.sum(_segments_cross(xy[:-1], xy[1:], grown)))
+        if hits > tolerance:
+            return True
     for coll in ax.collections:
-        offsets = coll.get_offsets()
-        if len(offsets) > 1 or not coll.get_paths():
-            xy = coll.get_offset_transform().transform(np.asarray(offsets, dtype=float))
-            boxes += [Bbox([p - 2, p + 2]) for p in xy[np.all(np.isfinite(xy), axis=1)]]
+        if not coll.get_visible():
+            continue
+        paths = coll.get_paths()
+        if isinstance(coll, PathCollection):
+            # markers (scatter): each offset is a point of the size of its marker
+            xy = coll.get_offset_transform().transform(np.asarray(coll.get_offsets(), dtype=float))
+            sizes = np.asarray(coll.get_sizes(), dtype=float)
+            h = (np.sqrt(sizes.max()) * px / 2) if sizes.size else 3.0
+            ok = np.isfinite(xy).all(axis=1)
+            hits += int(np.sum(ok & (xy[:, 0] + h > box[0]) & (xy[:, 0] - h < box[2])
+                               & (xy[:, 1] + h > box[1]) & (xy[:, 1] - h < box[3])))
         else:
-            # a filled band: its outline, as display-space polygons (its bounding box would be too big)
-            shapes += [coll.get_transform().transform_path(p) for p in coll.get_paths()]
-    boxes += [p.get_window_extent(renderer) for p in ax.patches]
-    boxes += [im.get_window_extent(renderer) for im in ax.images]
-    return boxes, shapes
+            # bands, line collections, contours, meshes: their outlines, filled or not
+            filled = _is_filled(coll)
+            widths = np.atleast_1d(coll.get_linewidth())
+            pad = (widths.max() if widths.size else 1.0) * px / 2
+            transform = coll.get_transform()
+            for path in paths:
+                hits += _shape_hits(transform.transform_path(path), box, filled, pad)
+                if hits > tolerance:
+                    return True
+        if hits > tolerance:
+            return True
+    for patch in ax.patches:
+        if not patch.get_visible():
+            continue
+        path = patch.get_transform().transform_path(patch.get_path())
+        hits += _shape_hits(path, box, _is_filled(patch), patch.get_linewidth() * px / 2)
+        if hits > tolerance:
+            return True
+    for im in ax.images:
+        e = im.get_window_extent(renderer)
+        hits += int(e.x1 > box[0] and e.x0 < box[2] and e.y1 > box[1] and e.y0 < box[3])
+    return hits > tolerance
 
 
 def legend_overlaps(ax, legend=None, *, tolerance=0):
@@ -275,11 +354,15 @@ def legend_overlaps(ax, legend=None, *, tolerance=0):
     legend : matplotlib.legend.Legend, optional
         Default: the axes' legend, or a figure legend if the axes have none.
     tolerance : int
-        How many covered data points to allow.
+        How many covered data pieces (markers, line segments, shapes) to allow.
 
     Returns
     -------
     bool
+
+    See Also
+    --------
+    covering_legends : every legend of a figure against every axes of it.
 
     Examples
     --------
@@ -298,29 +381,57 @@ def legend_overlaps(ax, legend=None, *, tolerance=0):
     legend = legend or ax.get_legend() or (ax.figure.legends[0] if ax.figure.legends else None)
     if legend is None:
         raise ValueError("the axes have no legend: draw one first (legend_outside(ax) or ax.legend())")
-    from matplotlib.transforms import Bbox
-
     fig = ax.figure
     fig.canvas.draw()
     renderer = fig.canvas.get_renderer()
-    box = legend.get_window_extent(renderer)
-    axbox = ax.get_window_extent(renderer)
-    boxes, shapes = _data_boxes(ax, renderer)
-    hits = 0
-    for b in boxes:
-        if b.overlaps(axbox) and Bbox.intersection(b, axbox).overlaps(box):   # outside the axes: not drawn
-            hits += 1
-            if hits > tolerance:
-                return True
-    grid = np.stack(np.meshgrid(np.linspace(box.x0, box.x1, 12), np.linspace(box.y0, box.y1, 6)), -1).reshape(-1, 2)
-    for path in shapes:
-        if path.contains_points(grid).any() or (
-                len(path.vertices) and np.any((path.vertices[:, 0] > box.x0) & (path.vertices[:, 0] < box.x1)
-                                              & (path.vertices[:, 1] > box.y0) & (path.vertices[:, 1] < box.y1))):
-            hits += 1
-            if hits > tolerance:
-                return True
-    return False
+    return _covered(ax, legend.get_window_extent(renderer), renderer, tolerance)
+
+
+def covering_legends(fig, *, tolerance=0):
+    """Every legend of a figure (of its axes and the figure's own) that covers data of any of its axes.
+
+    A legend placed outside its axes can still land on the data of a neighbouring panel, so each
+    legend is checked against every axes of the figure (colour bars excepted).
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+    tolerance : int
+        How many covered data pieces to allow per legend and axes.
+
+    Returns
+    -------
+    list of (matplotlib.axes.Axes, matplotlib.legend.Legend)
+        The axes whose data is covered and the legend that covers it; empty when the figure is clear.
+
+    Examples
+    --------
+    >>> import matplotlib
+    >>> matplotlib.use("Agg")
+    >>> import matplotlib.pyplot as plt
+    >>> from mcsensors.plotting import covering_legends, legend_outside
+    >>> fig, (a, b) = plt.subplots(1, 2)
+    >>> _ = a.plot([0, 1], [0.5, 0.5], label="flat"); _ = b.plot([0, 1], [0, 1], label="rising")
+    >>> _ = a.legend(loc="center"); _ = legend_outside(b)
+    >>> [(ax.get_title(), leg.get_texts()[0].get_text()) for ax, leg in covering_legends(fig)]
+    [('', 'flat')]
+    >>> plt.close(fig)
+    """
+    legends = [ax.get_legend() for ax in fig.axes if ax.get_legend() is not None] + list(fig.legends)
+    legends = [leg for leg in legends if leg.get_visible()]
+    if not legends:
+        return []
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    found = []
+    for leg in legends:
+        box = leg.get_window_extent(renderer)
+        for ax in fig.axes:
+            if ax.get_label() == "<colorbar>" or not ax.get_visible():
+                continue
+            if _covered(ax, box, renderer, tolerance):
+                found.append((ax, leg))
+    return found
 
 
 _GREEK = {"alpha": r"\alpha", "dpsi": r"\Delta\psi", "dtheta": r"\Delta\theta", "dphi": r"\Delta\phi",

@@ -120,3 +120,38 @@ def test_legend_outside_clears_axis_labels_and_a_twin_axis(fig_ax):
         r = fig.canvas.get_renderer()
         assert not leg.get_window_extent(r).overlaps(label.get_window_extent(r)), where
         leg.remove()
+
+
+def test_covering_legends_finds_a_legend_over_data_and_over_a_neighbouring_panel():
+    fig, (a, b) = plt.subplots(1, 2, figsize=(8, 3))
+    try:
+        t = np.linspace(0, 10, 300)
+        a.plot(t, np.sin(t), label="sine")
+        a.set_title("left")
+        b.bar(np.arange(5), [3, 1, 1, 1, 1], label="bars")      # the tall bar at the left edge
+        b.set_title("right")
+        a.legend(loc="center")                               # on the sine
+        assert [(ax.get_title(), leg) for ax, leg in plotting.covering_legends(fig)] == [("left", a.get_legend())]
+        plotting.legend_outside(a)                           # beside the left panel: on top of the bars
+        fig.subplots_adjust(wspace=0.05)
+        assert [ax.get_title() for ax, _ in plotting.covering_legends(fig)] == ["right"]
+        fig.subplots_adjust(wspace=0.8)
+        plotting.legend_outside(a)
+        b.legend(loc="upper right")                          # above the low bars
+        b.set_ylim(0, 6)
+        assert plotting.covering_legends(fig) == []
+        b.set_ylim(0, 1.05)                                  # now the low bars reach the legend
+        assert [ax.get_title() for ax, _ in plotting.covering_legends(fig)] == ["right"]
+    finally:
+        plt.close(fig)
+
+
+def test_legend_overlaps_sees_a_segment_crossing_the_legend_between_samples(fig_ax):
+    _, ax = fig_ax
+    ax.plot([0, 10], [0, 10], label="two samples, a long segment")     # no sample under the legend
+    ax.set(xlim=(0, 10), ylim=(0, 10))
+    assert plotting.legend_overlaps(ax, ax.legend(loc="center"))
+    assert not plotting.legend_overlaps(ax, ax.legend(loc="upper left"))
+    ax.lines[0].set_linestyle("none")                                   # only the end points remain,
+    ax.lines[0].set_marker("o")                                          # in the corners
+    assert not plotting.legend_overlaps(ax, ax.legend(loc="center"))

@@ -1,4 +1,7 @@
-"""Every lecture and solution notebook runs top to bottom, headless, from a temporary folder."""
+"""Every lecture and solution notebook runs top to bottom, headless, from a temporary folder.
+
+The lectures run with a legend check after each cell (legends.py): no legend of any figure covers data.
+"""
 
 from __future__ import annotations
 
@@ -7,6 +10,8 @@ from pathlib import Path
 import nbformat
 import pytest
 from nbclient import NotebookClient
+
+from .legends import legend_problems, with_legend_checks
 
 ROOT = Path(__file__).resolve().parents[2]
 NOTEBOOKS = sorted([*ROOT.glob("lectures/*.ipynb"), *ROOT.glob("solutions/*/*.ipynb")])
@@ -20,8 +25,14 @@ def test_notebook_executes(path, tmp_path, monkeypatch):
     monkeypatch.setenv("MPLBACKEND", "Agg")
     monkeypatch.setenv("MCSENSORS_HEADLESS", "1")
     nb = nbformat.read(path, as_version=4)
+    lecture = path.parent.name == "lectures"
+    if lecture:   # one run for both: the execution and the legends of every figure
+        nb, checks = with_legend_checks(nb)
     client = NotebookClient(nb, timeout=CELL_TIMEOUT, kernel_name="python3",
                             resources={"metadata": {"path": str(tmp_path)}})
     client.execute()
     errors = [o for c in nb.cells if c.cell_type == "code" for o in c.outputs if o.output_type == "error"]
     assert not errors
+    if lecture:
+        problems = legend_problems(nb, checks)
+        assert not problems, f"{path.name}: legends on top of data:\n" + "\n".join(problems)
