@@ -24,7 +24,7 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = ["STYLE", "use_style", "allan_band", "time_colorbar", "legend_outside", "legend_overlaps",
-           "covering_legends", "param_label"]
+           "covering_legends", "plain_log_ticks", "param_label"]
 
 #: The course's Matplotlib settings: what each lecture's rcParams block used to set, with smaller
 #: titles and legend text so that panels of multi-panel figures keep their titles apart.
@@ -238,6 +238,42 @@ def legend_outside(ax, where="right", **kw):
     if where != "right":
         opts["ncol"] = kw.pop("ncol", 3)
     return ax.legend(**{**opts, **kw})
+
+
+def plain_log_ticks(axis, subs=(1.0, 2.0, 5.0)):
+    """Label a logarithmic axis with plain numbers (0.2, 0.5, 1, 2, 5) instead of ``2×10⁻¹``.
+
+    Over one or two decades Matplotlib labels the minor ticks as ``6×10⁻¹``, ``4×10⁻¹``, … which
+    cannot be read at a glance; this puts ticks at 1, 2 and 5 of every decade, written as numbers.
+
+    Parameters
+    ----------
+    axis : matplotlib.axis.Axis
+        ``ax.xaxis`` or ``ax.yaxis`` of log-scaled axes.
+    subs : sequence of float
+        Where in each decade to put the labelled ticks.
+
+    Examples
+    --------
+    >>> import matplotlib
+    >>> matplotlib.use("Agg")
+    >>> import matplotlib.pyplot as plt
+    >>> from mcsensors.plotting import plain_log_ticks
+    >>> fig, ax = plt.subplots()
+    >>> _ = ax.loglog([1, 10], [0.2, 3])
+    >>> plain_log_ticks(ax.yaxis)
+    >>> fig.canvas.draw()
+    >>> [t.get_text() for t in ax.get_yticklabels() if 0.2 <= t.get_position()[1] <= 3]
+    ['0.2', '0.5', '1', '2']
+    >>> plt.close(fig)
+    """
+    from matplotlib import ticker
+
+    if axis.get_scale() != "log":
+        raise ValueError(f"the axis is {axis.get_scale()!r}: set a log scale first (ax.set_yscale('log'))")
+    axis.set_major_locator(ticker.LogLocator(base=10, subs=subs))
+    axis.set_major_formatter(ticker.FuncFormatter(lambda v, _: f"{v:g}"))
+    axis.set_minor_formatter(ticker.NullFormatter())
 
 
 def _segments_cross(a, b, box):
