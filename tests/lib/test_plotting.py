@@ -155,3 +155,17 @@ def test_legend_overlaps_sees_a_segment_crossing_the_legend_between_samples(fig_
     ax.lines[0].set_linestyle("none")                                   # only the end points remain,
     ax.lines[0].set_marker("o")                                          # in the corners
     assert not plotting.legend_overlaps(ax, ax.legend(loc="center"))
+
+
+def test_plain_log_ticks_writes_numbers_and_needs_a_log_axis(fig_ax):
+    fig, ax = fig_ax
+    ax.plot([1, 2], [0.3, 0.7])
+    with pytest.raises(ValueError, match="log scale"):
+        plotting.plain_log_ticks(ax.yaxis)
+    ax.set_yscale("log")
+    ax.set_ylim(0.1, 10)
+    plotting.plain_log_ticks(ax.yaxis)
+    fig.canvas.draw()
+    shown = [t.get_text() for t in ax.get_yticklabels() if 0.1 <= t.get_position()[1] <= 10]
+    assert shown == ["0.1", "0.2", "0.5", "1", "2", "5", "10"]
+    assert not any(t.get_text() for t in ax.yaxis.get_minorticklabels())

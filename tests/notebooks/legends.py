@@ -31,7 +31,7 @@ def _mcsensors_legend_check():
         suptitle = fig._suptitle.get_text() if fig._suptitle is not None else ""
         for ax, leg in covering_legends(fig):
             title = ax.get_title() or ax.get_title("left") or ax.get_title("right")
-            found.append({{"figure": manager.num, "axes": title, "suptitle": suptitle,
+            found.append({{"figure": manager.num, "axes": title, "suptitle": suptitle, "ylabel": ax.get_ylabel(),
                           "legend": [t.get_text() for t in leg.get_texts()][:3],
                           "figure legend": leg in fig.legends}})
     plt.close("all")
@@ -75,7 +75,9 @@ def legend_problems(executed, checks):
             problems.append(f"cell {i} (In[{k}]): the legend check printed nothing: {outputs}")
             continue
         for f in json.loads(lines[-1][len(MARK):]):
-            where = f["axes"] or f["suptitle"] or f"figure {f['figure']}"
+            # untitled panels of a titled figure: the figure's title and the panel's y label
+            where = f"'{f['axes']}'" if f["axes"] else (
+                f"'{f['ylabel']}' of '{f['suptitle'] or 'figure ' + str(f['figure'])}'")
             kind = "figure legend" if f["figure legend"] else "legend"
-            problems.append(f"cell {i} (In[{k}]), axes '{where}': {kind} {f['legend']} covers data")
+            problems.append(f"cell {i} (In[{k}]), axes {where}: {kind} {f['legend']} covers data")
     return problems

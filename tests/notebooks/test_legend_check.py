@@ -34,7 +34,8 @@ fig.tight_layout()
 FIG_LEGEND = """\
 fig, (a, b) = plt.subplots(1, 2)
 a.plot(t, np.full_like(t, 0.5), label="flat")
-a.set(ylim=(0, 1), title="under the figure legend")
+a.set(ylim=(0, 1), ylabel="level (m)")
+fig.suptitle("two panels")
 b.plot(t, t)
 fig.legend(loc="center left", bbox_to_anchor=(0.12, 0.5))
 """
@@ -52,7 +53,7 @@ def test_legend_check_reports_cell_and_axes_of_a_legend_over_data(tmp_path, monk
     problems = legend_problems(run, checks)
     assert len(problems) == 2, problems
     assert problems[0].startswith("cell 1 (In[1]), axes 'a legend on the line': legend ['level']")
-    assert problems[1].startswith("cell 4 (In[4]), axes 'under the figure legend': figure legend ['flat']")
+    assert problems[1].startswith("cell 4 (In[4]), axes 'level (m)' of 'two panels': figure legend ['flat']")
     # figures are closed after each check, as Jupyter's inline backend does: each is checked once
     assert not any("In[2]" in p or "In[3]" in p for p in problems)
 
