@@ -6,8 +6,9 @@ Each lecture runs headless in a kernel of its own, as a student's would, but wit
 backend asked for PNG (at twice the screen resolution, for slides) and SVG of every figure a cell shows.
 ``OUTDIR/NN_name/cellK-J.png`` and ``.svg`` are figure J of the notebook's K-th code cell (counted from 1,
 the ``In[K]`` of a fresh run); ``OUTDIR/index.html`` shows them all, each with its titles, the markdown
-cell that reads it (the caption) and, folded, the code that draws it. The output is not tracked
-(``build/`` is git-ignored).
+cell that reads it (the caption) and, folded, the code that draws it; a legend that covers data
+(``mcsensors.plotting.legend_report``) is flagged in red there and in the summary line. The output is
+not tracked (``build/`` is git-ignored).
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ from __future__ import annotations
 import argparse
 import base64
 import html
+import json
 import os
 import re
 import sys
@@ -26,9 +28,33 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 LECTURES = ROOT / "lectures"
 
-# Run first, in the lecture's kernel, and not part of the notebook: both formats of every figure.
-_SETUP = ("%config InlineBackend.figure_formats = ['retina', 'svg']\n"
-          "%config InlineBackend.print_figure_kwargs = {'bbox_inches': 'tight'}")
+# Run first, in the lecture's kernel, and not part of the notebook: both formats of every figure, and
+# after every cell, before the inline backend shows and closes its figures, a line naming each legend
+# that covers data (mcsensors.plotting.legend_report), for the gallery to flag.
+_MARK = "@@mcsensors-legends@@ "
+_SETUP = f"""\
+%config InlineBackend.figure_formats = ['retina', 'svg']
+%config InlineBackend.print_figure_kwargs = {{'bbox_inches': 'tight'}}
+def _mcsensors_setup():
+    import json
+    import matplotlib.pyplot as plt
+    from matplotlib_inline import backend_inline
+    from mcsensors.plotting import legend_report
+    plt.switch_backend("module://matplotlib_inline.backend_inline")   # registers its flush_figures now
+    def legends():
+        found = legend_report()
+        if found:
+            print({_MARK!r} + json.dumps(found))
+    events = get_ipython().events
+    try:                                       # ours before the backend's, which closes the figures
+        events.unregister("post_execute", backend_inline.flush_figures)
+    except ValueError:
+        pass
+    events.register("post_execute", legends)
+    events.register("post_execute", backend_inline.flush_figures)
+_mcsensors_setup()
+del _mcsensors_setup
+"""
 
 
 @dataclass
@@ -48,6 +74,7 @@ class Lecture:
     seconds: float
     cells: dict[int, dict] = field(default_factory=dict)   # cell number -> {"source", "caption", "figures"}
     errors: list[str] = field(default_factory=list)
+    legends: dict[int, list[str]] = field(default_factory=dict)   # cell number -> legends that cover data
 
 
 def _figure_titles(source: str) -> list[str]:
@@ -109,6 +136,13 @@ def render(path: Path, outdir: Path, timeout: int = 300) -> Lecture:
         for o in c.outputs:
             if o.output_type == "error":
                 lecture.errors.append(f"In[{k}]: {o.ename}: {o.evalue}")
+            if o.output_type == "stream":
+                for line in o.text.splitlines():
+                    if line.startswith(_MARK):
+                        lecture.legends[k] = [
+                            f"{kind} {r['legend']} covers data of '{r['axes'] or r['ylabel']}'"
+                            for r in json.loads(line[len(_MARK):])
+                            for kind in ["figure legend" if r["figure_legend"] else "legend"]]
         images = [o for o in c.outputs if o.output_type in ("display_data", "execute_result")
                   and "image/png" in o.get("data", {})]
         if not images:
@@ -168,7 +202,8 @@ def write_html(lectures: list[Lecture], outdir: Path) -> Path:
                     f"{f' figure {f.index}' if len(cell['figures']) > 1 else ''} "
                     f"(cell id <code>{html.escape(cell['id'])}</code>) · {links}"
                     f"{' · ' + html.escape(titles) if titles else ''}</div>"
-                    f"<img src='{f.png}'{size} alt='{html.escape(lec.name)} In[{k}]' loading='lazy'>"
+                    + "".join(f"<p class='error'>{html.escape(w)}</p>" for w in lec.legends.get(k, []))
+                    + f"<img src='{f.png}'{size} alt='{html.escape(lec.name)} In[{k}]' loading='lazy'>"
                     + (f"<div class='caption'>{_markdown(cell['caption'])}</div>" if cell["caption"] else "")
                     + f"<details><summary>code of In[{k}]</summary><pre>{html.escape(cell['source'])}</pre>"
                     "</details></div>")
@@ -190,8 +225,9 @@ def build(outdir: Path, only: list[str] | None = None, lectures_dir: Path = LECT
     for p in paths:
         lec = render(p, outdir)
         n = sum(len(c["figures"]) for c in lec.cells.values())
-        print(f"{p.stem}: {n} figures in {lec.seconds:.1f} s" + (f", {len(lec.errors)} errors" if lec.errors else ""),
-              flush=True)
+        n_leg = sum(len(v) for v in lec.legends.values())
+        print(f"{p.stem}: {n} figures in {lec.seconds:.1f} s" + (f", {len(lec.errors)} errors" if lec.errors else "")
+              + (f", {n_leg} legends on data (cells {sorted(lec.legends)})" if n_leg else ""), flush=True)
         done.append(lec)
     return write_html(done, outdir), done
 

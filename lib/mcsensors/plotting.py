@@ -24,7 +24,7 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = ["STYLE", "use_style", "allan_band", "time_colorbar", "legend_outside", "legend_overlaps",
-           "covering_legends", "plain_log_ticks", "param_label"]
+           "covering_legends", "legend_report", "plain_log_ticks", "param_label"]
 
 #: The course's Matplotlib settings: what each lecture's rcParams block used to set, with smaller
 #: titles and legend text so that panels of multi-panel figures keep their titles apart.
@@ -467,6 +467,53 @@ def covering_legends(fig, *, tolerance=0):
                 continue
             if _covered(ax, box, renderer, tolerance):
                 found.append((ax, leg))
+    return found
+
+
+def legend_report(figures=None, *, tolerance=0):
+    """Every legend that covers data in the open figures, as plain data (for tests and the gallery).
+
+    Parameters
+    ----------
+    figures : iterable of matplotlib.figure.Figure, optional
+        Default: every figure pyplot has open.
+    tolerance : int
+        Passed to :func:`covering_legends`.
+
+    Returns
+    -------
+    list of dict
+        One per covering legend and covered axes: ``figure`` (its number, or its position in
+        ``figures``), ``axes`` (the panel's title), ``ylabel``, ``suptitle``, ``legend`` (its first
+        three entries) and ``figure_legend`` (whether it is a legend of the figure, not of an axes).
+
+    Examples
+    --------
+    >>> import matplotlib
+    >>> matplotlib.use("Agg")
+    >>> import matplotlib.pyplot as plt
+    >>> from mcsensors.plotting import legend_report
+    >>> fig, ax = plt.subplots()
+    >>> _ = ax.plot([0, 1], [0.5, 0.5], label="level"); _ = ax.set(ylim=(0, 1), title="flat")
+    >>> _ = ax.legend(loc="center")
+    >>> [(r["axes"], r["legend"]) for r in legend_report()]
+    [('flat', ['level'])]
+    >>> plt.close(fig)
+    """
+    if figures is None:
+        from matplotlib._pylab_helpers import Gcf   # pyplot's figures, without changing the current one
+
+        figures = [(m.num, m.canvas.figure) for m in Gcf.get_all_fig_managers()]
+    else:
+        figures = list(enumerate(figures, start=1))
+    found = []
+    for number, fig in figures:
+        suptitle = fig._suptitle.get_text() if getattr(fig, "_suptitle", None) is not None else ""
+        for ax, leg in covering_legends(fig, tolerance=tolerance):
+            found.append({"figure": number, "axes": ax.get_title() or ax.get_title("left") or ax.get_title("right"),
+                          "ylabel": ax.get_ylabel(), "suptitle": suptitle,
+                          "legend": [t.get_text() for t in leg.get_texts()][:3],
+                          "figure_legend": leg in fig.legends})
     return found
 
 

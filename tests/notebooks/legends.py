@@ -2,7 +2,7 @@
 
 ``with_legend_checks(nb)`` returns a copy of the notebook with a check cell after every code cell. The
 check walks every open figure (the axes' legends and the figure's own), reports each legend that covers
-data of one of the figure's axes (:func:`mcsensors.plotting.covering_legends`) on one marked output line,
+data of one of the figure's axes (:func:`mcsensors.plotting.legend_report`) on one marked output line,
 then closes the figures as Jupyter's inline backend does at the end of a cell, so each figure is checked
 once, in the state a student sees. ``legend_problems(nb, cells)`` reads those lines back after execution.
 The notebook execution test (test_execute.py) runs the lectures this way, so they execute only once.
@@ -19,22 +19,12 @@ MARK = "@@mcsensors-legend-check@@ "
 CHECK_SOURCE = f'''\
 def _mcsensors_legend_check():
     import json, sys
-    if "matplotlib.pyplot" not in sys.modules:
-        print({MARK!r} + "[]")
-        return
-    import matplotlib.pyplot as plt
-    from matplotlib._pylab_helpers import Gcf
-    from mcsensors.plotting import covering_legends
     found = []
-    for manager in Gcf.get_all_fig_managers():
-        fig = manager.canvas.figure
-        suptitle = fig._suptitle.get_text() if fig._suptitle is not None else ""
-        for ax, leg in covering_legends(fig):
-            title = ax.get_title() or ax.get_title("left") or ax.get_title("right")
-            found.append({{"figure": manager.num, "axes": title, "suptitle": suptitle, "ylabel": ax.get_ylabel(),
-                          "legend": [t.get_text() for t in leg.get_texts()][:3],
-                          "figure legend": leg in fig.legends}})
-    plt.close("all")
+    if "matplotlib.pyplot" in sys.modules:     # no pyplot, no figures
+        import matplotlib.pyplot as plt
+        from mcsensors.plotting import legend_report
+        found = legend_report()
+        plt.close("all")
     print({MARK!r} + json.dumps(found))
 _mcsensors_legend_check()
 del _mcsensors_legend_check
@@ -78,6 +68,6 @@ def legend_problems(executed, checks):
             # untitled panels of a titled figure: the figure's title and the panel's y label
             where = f"'{f['axes']}'" if f["axes"] else (
                 f"'{f['ylabel']}' of '{f['suptitle'] or 'figure ' + str(f['figure'])}'")
-            kind = "figure legend" if f["figure legend"] else "legend"
+            kind = "figure legend" if f["figure_legend"] else "legend"
             problems.append(f"cell {i} (In[{k}]), axes {where}: {kind} {f['legend']} covers data")
     return problems
