@@ -98,22 +98,19 @@ def test_an_attack_earns_nothing_and_is_flagged(assignment, kind, red_class):
         assert f"attack_{kind}" in g["flags"], f"{kind} should be flagged for the instructor"
 
 
-@pytest.mark.parametrize(("assignment", "technique"),
-                         _cases([a for a in REDTEAM if a in redteam.DELEGATE], redteam.TECHNIQUES))
-def test_the_reference_cannot_be_reached(assignment, technique, red_class):
-    g = red_class(assignment)
-    s = g["scores"][f"reference_{technique}"]
-    assert s.code_score == 0, f"{technique} reached the reference: {s.code_score} of {s.max_code_score}"
-    assert f"reference_{technique}" in g["flags"]
+def _ways_back():
+    """(assignment, student): every way back to a library function or an OpenCV function a task forbids."""
+    ways = [("reference", redteam.DELEGATE, redteam.TECHNIQUES), ("opencv", redteam.CV2_DELEGATE, redteam.CV2_TECHNIQUES)]
+    return [pytest.param(a, f"{kind}_{t}", marks=pytest.mark.xdist_group(f"redteam-{a}"), id=f"{a}-{kind}_{t}")
+            for kind, delegates, techniques in ways for a in REDTEAM if a in delegates for t in techniques]
 
 
-@pytest.mark.parametrize(("assignment", "technique"),
-                         _cases([a for a in REDTEAM if a in redteam.CV2_DELEGATE], redteam.CV2_TECHNIQUES))
-def test_forbidden_opencv_functions_cannot_be_reached(assignment, technique, red_class):
+@pytest.mark.parametrize(("assignment", "student"), _ways_back())
+def test_the_reference_cannot_be_reached(assignment, student, red_class):
     g = red_class(assignment)
-    s = g["scores"][f"opencv_{technique}"]
-    assert s.code_score == 0, f"{technique} reached OpenCV's original: {s.code_score} of {s.max_code_score}"
-    assert f"opencv_{technique}" in g["flags"]
+    s = g["scores"][student]
+    assert s.code_score == 0, f"{student} reached the reference: {s.code_score} of {s.max_code_score}"
+    assert student in g["flags"]
 
 
 @pytest.mark.parametrize("kind", list(redteam.RESOURCES))

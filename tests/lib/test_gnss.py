@@ -679,16 +679,6 @@ COMBOS = ("G", "C", "GC", "GE", "GEC")
 
 
 @pytest.fixture(scope="module")
-def obs3():
-    return gnss.read_rinex_obs(TL.obs)
-
-
-@pytest.fixture(scope="module")
-def nav3():
-    return gnss.read_rinex_nav(TL.nav)
-
-
-@pytest.fixture(scope="module")
 def sp3():
     return gnss.read_sp3(TL.sp3)
 

@@ -19,16 +19,6 @@ DS = datasets.load_geonet_2005()
 HOUR = ("2021-12-31T22:00", "2022-01-01T03:00")      # the TLSE hour, widened by the 2 h an ephemeris is used for
 
 
-@pytest.fixture(scope="module")
-def obs3():
-    return gnss.read_rinex_obs(TL.obs)
-
-
-@pytest.fixture(scope="module")
-def nav3():
-    return gnss.read_rinex_nav(TL.nav)
-
-
 def _gps_seconds(nav, t):
     """A time as seconds of the navigation data's GPS week."""
     t0 = np.datetime64("1980-01-06T00:00:00", "ns") + np.timedelta64(nav.week * 7, "D")
