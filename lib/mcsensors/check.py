@@ -26,6 +26,7 @@ import argparse
 import os
 import re
 import sys
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -314,7 +315,7 @@ def button(**kwargs):
 
     hint = "保存（Ctrl+S）后点击 · save (Ctrl+S), then click: the saved notebook runs from the top in a fresh kernel"
     b = w.Button(description="检查 · Check my work", icon="check", button_style="primary",
-                 layout=w.Layout(width="auto"))
+                 layout=w.Layout(width="max-content", min_width="max-content"))
     status = w.HTML(hint)
     out = w.Output()
 
@@ -322,11 +323,14 @@ def button(**kwargs):
         b.disabled = True
         status.value = "正在检查… · checking: a fresh kernel runs the saved notebook (as long as Run all takes)…"
         out.clear_output()
+        t0 = time.monotonic()
         try:
             r = this_notebook(**kwargs)
             with out:
                 display(r)
-            status.value = (("✔ " if r.ok else "✘ ") + r.summary()) if r is not None else hint
+            # the result itself is below; the status says when it was made, so an old result is not mistaken
+            status.value = (f"{'✔' if r.ok else '✘'} 检查完成 · checked at {time.strftime('%H:%M:%S')} "
+                            f"({time.monotonic() - t0:.0f} s); save and click again after a change") if r else hint
         except Exception as e:  # shown, not raised: a button's callback has nowhere else to report
             status.value = f"✘ {type(e).__name__}: {e}"
         finally:

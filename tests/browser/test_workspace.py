@@ -80,15 +80,20 @@ def test_edits_survive_a_course_update(lab, course, page, tmp_path):
         _edit_run_save(page, marker)
         page.screenshot(path=str(tmp_path / (rel.replace("/", "_") + "-edited.png")))
         assert _printed(ws / rel, marker), f"the saved {rel} in the workspace lacks the student's run"
-    # The assignment checks itself from a cell (mcsensors.check runs the saved copy in a fresh kernel).
+    # The assignment checks itself with the button its last cell shows (mcsensors.check runs the saved
+    # copy in a fresh kernel): running the cell only shows it, a click checks.
     page.keyboard.press("Escape")
     page.keyboard.press("b")
     page.keyboard.press("Enter")
-    page.keyboard.type("from mcsensors import check; check.this_notebook()")
+    page.keyboard.type("from mcsensors import check; check.button()")
     page.keyboard.press("Shift+Enter")
-    summary = page.locator(".jp-OutputArea-output", has_text="tasks pass their visible tests").first
+    button = page.get_by_role("button", name="检查 · Check my work")
+    button.wait_for(timeout=60_000)
+    button.click()
+    summary = page.locator(".jp-OutputArea-output", has_text="not answered yet").first
     summary.wait_for(timeout=300_000)
-    assert "0 of 7 tasks pass" in summary.inner_text() and "not answered yet" in summary.inner_text()
+    assert "0 of 7 tasks pass their visible tests" in summary.inner_text(), summary.inner_text()
+    assert "checked at" in page.locator(".widget-html", has_text="checked at").first.inner_text()
     page.screenshot(path=str(tmp_path / "check.png"))
     # Nothing a student did touched a tracked file: `git pull` can never abort.
     assert git("status", "--porcelain", cwd=clone) == ""

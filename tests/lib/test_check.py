@@ -94,7 +94,7 @@ def test_the_check_button_runs_the_check_when_clicked(monkeypatch, tmp_path):
     b, status = box.children[0].children
     assert calls == [] and "Ctrl+S" in status.value, "showing the button must not run the check"
     b.click()
-    assert calls == [{"timeout": 5}] and status.value.startswith("✔ 1 of 1 tasks pass") and not b.disabled
+    assert calls == [{"timeout": 5}] and status.value.startswith("✔ 检查完成 · checked at") and not b.disabled
     monkeypatch.setattr(check, "this_notebook", lambda **kw: (_ for _ in ()).throw(RuntimeError("no session")))
     b.click()
     assert status.value == "✘ RuntimeError: no session"
