@@ -15,16 +15,32 @@ matters for millions of samples; :func:`scipy.optimize.least_squares`
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["levenberg_marquardt", "LMResult"]
+__all__ = ["levenberg_marquardt", "LMResult", "solve", "ConvergenceWarning", "SOLVERS"]
+
+#: The solvers :func:`solve` knows.
+SOLVERS = ("lm", "minpack")
+
+
+class ConvergenceWarning(UserWarning, RuntimeWarning):
+    """A solver stopped on its iteration limit before it converged.
+
+    Both a ``UserWarning`` and a ``RuntimeWarning``, so that filters written for
+    either (dorveaux's and camera's today) catch it.
+    """
 
 
 @dataclass
 class LMResult:
-    """Solution ``x``, residuals ``fun`` and Jacobian ``jac`` there, and the work done."""
+    """Solution ``x``, residuals ``fun`` and Jacobian ``jac`` there, and the work done.
+
+    ``cost`` is ``Σ fun²`` (not scipy's ``½ Σ fun²``); ``message`` says why the solver
+    stopped and ``solver`` which one ran (``"lm"`` or ``"minpack"``).
+    """
 
     x: np.ndarray
     fun: np.ndarray
@@ -33,6 +49,8 @@ class LMResult:
     nfev: int
     njev: int
     converged: bool
+    message: str = ""
+    solver: str = "lm"
 
 
 def levenberg_marquardt(fun, jac, x0, *, max_iter: int = 200, xtol: float = 1e-10,
@@ -108,3 +126,75 @@ def levenberg_marquardt(fun, jac, x0, *, max_iter: int = 200, xtol: float = 1e-1
             break
     J = jac(x)
     return LMResult(x, r, J, cost, nfev, njev + 1, converged)
+
+
+def solve(fun, jac, x0, *, solver: str = "lm", what: str = "the fit", lm: dict | None = None,
+          minpack: dict | None = None, warn: bool = True) -> LMResult:
+    """Least squares by the lecture's LM (``solver="lm"``) or scipy's MINPACK (``"minpack"``).
+
+    The one entry point of every fit in mcsensors: each caller passes its own
+    options, so results stay what they were, and a fit that stops on its iteration
+    limit says so (:class:`ConvergenceWarning`) instead of passing silently.
+
+    Parameters
+    ----------
+    fun : callable
+        ``fun(x)`` returns the residual vector, shape ``(N,)``.
+    jac : callable or None
+        ``jac(x)`` returns ``∂fun/∂x``, shape ``(N, n)``. ``None`` (minpack only):
+        scipy estimates it by finite differences (``"2-point"``).
+    x0 : array_like, shape (n,)
+    solver : {"lm", "minpack"}
+    what : str
+        What is being fitted, for the warning (``"the accelerometer fit"``).
+    lm : dict, optional
+        Keywords of :func:`levenberg_marquardt` (``max_iter``, ``xtol``, ``ftol``, ``lam0``).
+    minpack : dict, optional
+        Keywords of :func:`scipy.optimize.least_squares`; ``method`` defaults to ``"lm"``.
+    warn : bool
+        Warn with :class:`ConvergenceWarning` when the solver did not converge.
+
+    Returns
+    -------
+    LMResult
+        With ``solver`` and ``message`` filled in; ``cost`` is ``Σ fun²`` for both solvers.
+
+    Examples
+    --------
+    >>> t = np.linspace(0, 1, 20); y = 2.0 * np.exp(-3.0 * t)
+    >>> f = lambda p: p[0] * np.exp(-p[1] * t) - y
+    >>> J = lambda p: np.c_[np.exp(-p[1] * t), -p[0] * t * np.exp(-p[1] * t)]
+    >>> res = solve(f, J, [1.0, 1.0])
+    >>> np.round(res.x, 8), res.converged, res.solver
+    (array([2., 3.]), True, 'lm')
+    >>> np.round(solve(f, None, [1.0, 1.0], solver="minpack").x, 6)
+    array([2., 3.])
+    """
+    if solver not in SOLVERS:
+        raise ValueError(f"unknown solver {solver!r}: use 'lm' (mcsensors.optimize) or 'minpack' (scipy)")
+    if solver == "lm":
+        if jac is None:
+            raise ValueError(f"{what}: solver 'lm' needs the Jacobian jac; pass it, or use "
+                             "solver='minpack', which can estimate it by finite differences")
+        lm = dict(lm or {})
+        res = levenberg_marquardt(fun, jac, x0, **lm)
+        res.solver = "lm"
+        if res.converged:
+            res.message = "the step or the cost change fell below its tolerance"
+        else:
+            res.message = f"the iteration limit max_iter={lm.get('max_iter', 200)} was reached"
+    else:
+        from scipy.optimize import least_squares  # only the minpack path needs scipy
+
+        sol = least_squares(fun, x0, jac="2-point" if jac is None else jac,
+                            **{"method": "lm", **(minpack or {})})
+        r = np.asarray(sol.fun, dtype=float)
+        res = LMResult(sol.x, sol.fun, sol.jac, float(r @ r), int(sol.nfev),
+                       0 if sol.njev is None else int(sol.njev), bool(sol.success),
+                       message=str(sol.message), solver="minpack")
+    if warn and not res.converged:
+        warnings.warn(
+            f"{what}: {solver} stopped after {res.nfev} evaluations without converging "
+            f"({res.message}); raise the iteration limit or check the data",
+            ConvergenceWarning, stacklevel=2)
+    return res
