@@ -18,6 +18,8 @@ Writing a subclass
   (``TypeError: non-default argument ... follows default argument``).
 * The short ``repr`` survives ``@dataclass`` (its generated ``__repr__`` is not
   installed over it); define ``__repr__`` in the class to replace it.
+* Do not declare ``rms``, ``passed``, ``correlation`` or ``condition`` as fields:
+  the base derives them (a ``TypeError`` says so).
 * List the fields that define the model (what :meth:`FitResult.to_dict` must
   save so that :meth:`FitResult.from_dict` rebuilds it) in ``_saved``.
 """
@@ -37,6 +39,7 @@ __all__ = ["ShortRepr", "FitResult", "parameter_table", "normalised_singular_val
 MAX_REPR = 300
 
 _REGISTRY: dict[str, type] = {}
+_DERIVED = ("rms", "passed", "correlation", "condition")
 
 
 def _cut(text: str, limit: int = MAX_REPR) -> str:
@@ -246,8 +249,17 @@ class FitResult(ShortRepr):
 
     def __init_subclass__(cls, **kwargs):
         super().__init_subclass__(**kwargs)
-        # Saved dicts name their class; from_dict on the base finds it here.
-        _REGISTRY.setdefault(cls.__name__, cls)
+        # A field named like a derived property would take the property object as its
+        # default (dataclasses read class attributes as defaults) and shadow it.
+        clash = sorted(set(cls.__dict__.get("__annotations__", {})) & set(_DERIVED))
+        if clash:
+            raise TypeError(
+                f"{cls.__name__} declares the field(s) {clash}, which FitResult derives "
+                "(rms from residuals, passed from converged and checks, correlation from covariance, "
+                "condition from singular_values): drop the field, or give it another name")
+        # Saved dicts name their class; from_dict on the base finds it here (the latest
+        # definition wins, so a reloaded module replaces its classes).
+        _REGISTRY[cls.__name__] = cls
 
     # -- derived ---------------------------------------------------------------------------
     @property

@@ -76,6 +76,12 @@ def test_redeclaring_a_base_field_positionally_fails_loudly():
             residuals: np.ndarray | None = None
 
 
+@pytest.mark.parametrize("name", ["rms", "passed", "correlation", "condition"])
+def test_a_field_named_like_a_derived_property_is_refused(name):
+    with pytest.raises(TypeError, match=f"declares the field\\(s\\) \\['{name}'\\], which FitResult derives"):
+        type("Clash", (FitResult,), {"__annotations__": {name: float}, name: 0.0})
+
+
 def test_defaults_are_not_shared_between_instances():
     a, b = FitResult(), FitResult()
     a.checks["x"] = False
@@ -214,3 +220,11 @@ def test_short_repr_cuts_many_fields():
 
     text = repr(Plain())
     assert len(text) <= MAX_REPR and text.endswith("…)") and "field_0=0" in text
+
+
+def test_from_dict_finds_the_latest_definition_of_a_class():
+    # A reloaded module (importlib.reload in a lecture) defines its classes again.
+    first = dataclass(type("Reloaded", (FitResult,), {}))
+    second = dataclass(type("Reloaded", (FitResult,), {}))
+    d = first(params=np.ones(1), names=("a",), std=np.ones(1)).to_dict()
+    assert type(FitResult.from_dict(d)) is second
