@@ -83,7 +83,7 @@ def keyword_only(n: int):
 
     The decorated function declares the new signature (``def f(a, b, *, model=...)``).
     Extra positional arguments are mapped, in the order of the keyword-only
-    parameters, to those names, with a warning.
+    parameters, to those names, with a warning. For a method, ``n`` counts ``self``.
 
     Examples
     --------

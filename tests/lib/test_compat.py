@@ -109,3 +109,18 @@ def test_module_getattr_for_moved_constants():
         assert not hasattr(mod, "ALSO_NOT")
     finally:
         del sys.modules["mcsensors._fake"]
+
+
+class Model:
+    @keyword_only(2)
+    @renamed(t0="t_ref")
+    def bias(self, t, *, t_ref=0.0):
+        return t - t_ref
+
+
+def test_helpers_on_methods():
+    m = Model()
+    with pytest.warns(DeprecationWarning, match=r"use bias\(self, t, t_ref=1.0\)"):
+        assert m.bias(3.0, 1.0) == 2.0
+    with pytest.warns(DeprecationWarning, match=r"use bias\(t_ref=\)"):
+        assert m.bias(3.0, t0=2.0) == 1.0
