@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import hashlib
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -247,7 +247,7 @@ class MultiGnssDataset:
     arp_position: np.ndarray
     source: Path
     rtklib: dict
-    fixes: dict = None
+    fixes: dict = field(default_factory=dict)
 
 
 #: Where the course's own fixes of TLSE are stored, inside the data set's folder.

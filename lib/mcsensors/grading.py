@@ -9,7 +9,6 @@ the verdicts themselves are decided by the grader, in its own process.
 
 from __future__ import annotations
 
-
 import numpy as np
 
 __all__ = ["assert_close", "assert_shape", "seed", "answer_checks", "encode", "decode", "ANSWERS_MIME"]
