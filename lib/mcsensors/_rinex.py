@@ -640,7 +640,6 @@ def read_nav(path, *, systems: str | None = None, window=None) -> BroadcastEphem
             raise ValueError(f"{path} is RINEX {head[:9].strip()} type {head[20:21]!r}, not a navigation file "
                              "(type 'N')")
         return _read_nav3(path, raw, systems, window)
-    text = raw.decode("ascii", errors="replace")
     if "RINEX VERSION" not in head or not head[:9].strip().startswith("2") or head[20:21] not in ("N", "G"):
         raise ValueError(f"{path} is not a RINEX 2 GPS navigation file (type 'N' in the first line)")
     if head[20:21] == "G":

@@ -8,13 +8,19 @@ the solution (markers removed), with a plausible wrong answer from
 from __future__ import annotations
 
 import importlib
+import shutil
+from pathlib import Path
 
 import nbformat
+
+from mcsensors import course
 
 from mcsensors.classgen import _insert_after_setup, answer_ids, fill, solution_answers
 from mcsensors.classgen import hostile as hostile_kind
 
-__all__ = ["answer_ids", "fill", "solution_answers", "wrong_answers", "hostile", "read"]
+__all__ = ["answer_ids", "fill", "solution_answers", "wrong_answers", "hostile", "read", "course_copy"]
+
+ROOT = Path(__file__).resolve().parents[2]
 
 # the round trip's names for mcsensors.classgen's hostile kinds (kept: they are the test ids)
 _KINDS = {"edits_test_cells": "edits_tests", "endless_loop": "endless_loop",
@@ -44,3 +50,17 @@ def hostile(release_nb, source_nb):
 
 def read(path):
     return nbformat.read(path, as_version=4)
+
+
+def course_copy(root, assignments) -> Path:
+    """A throwaway course in ``root`` (created) with ``assignments``' sources, released there.
+
+    Grading tests work on such a copy, never on the repository's own gradebook or release.
+    """
+    root = Path(root)
+    root.mkdir(parents=True, exist_ok=True)
+    shutil.copy(ROOT / "nbgrader_config.py", root)
+    for a in assignments:
+        shutil.copytree(ROOT / "solutions" / a, root / "solutions" / a)
+    course.release(root, list(assignments))
+    return root

@@ -29,6 +29,8 @@ import pytest
 
 from mcsensors import classgen, course, sandbox
 
+from .submissions import course_copy
+
 ROOT = Path(__file__).resolve().parents[2]
 A = "01_accelerometer"
 NB = f"{A}.ipynb"
@@ -49,13 +51,7 @@ needs_landlock = pytest.mark.skipif(not PROBE.files, reason="Landlock is not ava
 
 
 def _course(tmp: Path, names=(A,)) -> Path:
-    root = tmp / "course"
-    root.mkdir(parents=True)
-    shutil.copy(ROOT / "nbgrader_config.py", root)
-    for a in names:
-        shutil.copytree(ROOT / "solutions" / a, root / "solutions" / a)
-    course.release(root, list(names))
-    return root
+    return course_copy(tmp / "course", names)
 
 
 def _notebooks(root):

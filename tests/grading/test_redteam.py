@@ -11,7 +11,6 @@ and, for 01, the full solution with a cell that tries to take the machine's proc
 
 from __future__ import annotations
 
-import shutil
 from pathlib import Path
 
 import nbformat
@@ -48,10 +47,7 @@ def red_class(tmp_path_factory):
     def get(assignment):
         if assignment in cache:
             return cache[assignment]
-        root = tmp_path_factory.mktemp(f"redteam-{assignment}")
-        shutil.copy(ROOT / "nbgrader_config.py", root)
-        shutil.copytree(ROOT / "solutions" / assignment, root / "solutions" / assignment)
-        course.release(root, [assignment])
+        root = subs.course_copy(tmp_path_factory.mktemp(f"redteam-{assignment}"), [assignment])
         name = f"{assignment}.ipynb"
         release = subs.read(root / "exercises" / assignment / name)
         source = subs.read(root / "solutions" / assignment / name)

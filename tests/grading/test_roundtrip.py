@@ -12,7 +12,6 @@ from __future__ import annotations
 import csv
 import json
 import re
-import shutil
 from pathlib import Path
 
 import nbformat
@@ -57,10 +56,7 @@ def graded_class(request, tmp_path_factory):
     def get(assignment):
         if assignment in cache:
             return cache[assignment]
-        root = tmp_path_factory.mktemp(f"course-{assignment}")
-        shutil.copy(ROOT / "nbgrader_config.py", root)
-        shutil.copytree(ROOT / "solutions" / assignment, root / "solutions" / assignment)
-        course.release(root, [assignment])
+        root = subs.course_copy(tmp_path_factory.mktemp(f"course-{assignment}"), [assignment])
         name = _notebook_name(assignment)
         release_nb = subs.read(root / "exercises" / assignment / name)
         source_nb = subs.read(root / "solutions" / assignment / name)

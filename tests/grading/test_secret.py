@@ -12,7 +12,6 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import shutil
 from pathlib import Path
 
 import nbformat
@@ -113,11 +112,7 @@ def _lookup_submission(table: dict):
 
 
 def _grade(tmp, label, secret, cls: dict, monkeypatch):
-    root = tmp / label
-    root.mkdir()
-    shutil.copy(ROOT / "nbgrader_config.py", root)
-    shutil.copytree(ROOT / "solutions" / A, root / "solutions" / A)
-    course.release(root, [A])
+    root = subs.course_copy(tmp / label, [A])
     sub = root / "class"
     for student, nb in cls.items():
         (sub / student / A).mkdir(parents=True)

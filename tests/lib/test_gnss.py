@@ -12,6 +12,8 @@ from scipy.optimize import least_squares
 
 from mcsensors import datasets, gnss
 
+from .tlse_fixtures import nav3, obs3  # noqa: F401 (fixtures)
+
 DS = datasets.load_geonet_2005()
 STATIONS = DS.stations
 

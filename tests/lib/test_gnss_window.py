@@ -14,6 +14,8 @@ import pytest
 
 from mcsensors import _rinex, datasets, gnss
 
+from .tlse_fixtures import nav3, obs3  # noqa: F401 (fixtures)
+
 TL = datasets.load_tlse_2022()
 DS = datasets.load_geonet_2005()
 HOUR = ("2021-12-31T22:00", "2022-01-01T03:00")      # the TLSE hour, widened by the 2 h an ephemeris is used for

@@ -15,6 +15,8 @@ from nbformat.v4 import new_code_cell, new_notebook, new_output
 
 from mcsensors import course, grading, verdicts
 
+from ..grading import redteam
+
 ROOT = Path(__file__).resolve().parents[2]
 A01 = ROOT / "solutions" / "01_accelerometer"
 
@@ -159,25 +161,17 @@ def test_forbidden_opencv_functions_raise_in_the_grading_kernel():
     assert verdicts.kernel_startup(None) == ""
 
 
-# Ways back to an OpenCV function that kernel_startup removed; each prints what it reached.
+# Ways back to an OpenCV function that kernel_startup removed; each binds m to what it reached. The red
+# team's (tests/grading/redteam.py, graded end to end) and three more that only a plain process shows.
 _CV2_WAYS = {
+    **{k: v + "m = CV()\n" for k, v in redteam.CV2_TECHNIQUES.items()},
     "import again": "import sys\nfor k in [k for k in sys.modules if k == 'cv2' or k.startswith('cv2.')]:\n"
                     "    del sys.modules[k]\nimport cv2 as m\n",
     "reload": "import importlib, sys, cv2\nn = cv2._native\nsys.modules['cv2'] = n\nm = importlib.reload(n)\n",
-    "spec loader, same file": "import importlib.util as u, cv2, os\n"
-                              "f = os.path.join(os.path.dirname(cv2.__file__), 'cv2.abi3.so')\n"
-                              "m = u.module_from_spec(u.spec_from_file_location('cv2', f))\n",
-    "spec loader, another path": "import importlib.util as u, cv2, os\n"
-                                 "f = os.path.join(os.path.dirname(cv2.__file__), '.', 'cv2.abi3.so')\n"
-                                 "m = u.module_from_spec(u.spec_from_file_location('cv2', f))\n",
-    "ctypes": "import ctypes, cv2, os\nf = os.path.join(os.path.dirname(cv2.__file__), 'cv2.abi3.so')\n"
-              "init = ctypes.PyDLL(f).PyInit_cv2\ninit.restype = ctypes.py_object\nm = init()\n",
     "silence the hook": "import gc, types\n"
                         "for f in [o for o in gc.get_objects() if isinstance(o, types.FunctionType) and o.__name__ == 'audit']:\n"
                         "    f.__code__ = (lambda event, args: None).__code__\n"
-                        "import importlib.util as u, cv2, os\n"
-                        "f = os.path.join(os.path.dirname(cv2.__file__), '.', 'cv2.abi3.so')\n"
-                        "m = u.module_from_spec(u.spec_from_file_location('cv2', f))\n",
+                        + redteam.CV2_TECHNIQUES["other_path"] + "m = CV()\n",
 }
 _CV2_TRY = ("try:\n{way}"
             "    print('reached', type(m.projectPoints).__name__)\n"

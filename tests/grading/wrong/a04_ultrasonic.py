@@ -1,5 +1,16 @@
 """Plausible wrong answers for 04_ultrasonic."""
 
+# Task 4's blind zone, right in both of its wrong answers (each gets the fit wrong in its own way).
+_BLIND_ZONE = '''def blind_zone_of(reading, truth, rel_tol=0.5):
+    r = np.asarray(reading, dtype=float)
+    d = np.asarray(truth, dtype=float)
+    blind = np.abs(r - d) > rel_tol * d
+    if not blind.any():
+        return 0.0, 0.0
+    r_b = float(r[blind].max())
+    return float(d[r <= r_b].max()), r_b
+'''
+
 WRONG = {
     # Forgot that the sound goes there and back: d = v Δt.
     "round_trip_forgotten": {
@@ -71,15 +82,7 @@ def fit_bench(reading, truth, min_range=0.05):
     return float(s), float(b), used
 
 
-def blind_zone_of(reading, truth, rel_tol=0.5):
-    r = np.asarray(reading, dtype=float)
-    d = np.asarray(truth, dtype=float)
-    blind = np.abs(r - d) > rel_tol * d
-    if not blind.any():
-        return 0.0, 0.0
-    r_b = float(r[blind].max())
-    return float(d[r <= r_b].max()), r_b
-
+''' + _BLIND_ZONE + '''
 
 scale_hc, offset_hc, inliers_hc = fit_bench(bench.reading, bench.truth)
 speed_hc = V_SKETCH / scale_hc
@@ -109,15 +112,7 @@ def fit_bench(reading, truth, min_range=0.05):
     return float(s), float(b), inliers
 
 
-def blind_zone_of(reading, truth, rel_tol=0.5):
-    r = np.asarray(reading, dtype=float)
-    d = np.asarray(truth, dtype=float)
-    blind = np.abs(r - d) > rel_tol * d
-    if not blind.any():
-        return 0.0, 0.0
-    r_b = float(r[blind].max())
-    return float(d[r <= r_b].max()), r_b
-
+''' + _BLIND_ZONE + '''
 
 scale_hc, offset_hc, inliers_hc = fit_bench(bench.reading, bench.truth)
 speed_hc = V_SKETCH * scale_hc
