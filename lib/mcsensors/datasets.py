@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import hashlib
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -65,11 +65,8 @@ def path(*parts: str) -> Path:
 
 
 def _sha256(p: Path) -> str:
-    h = hashlib.sha256()
     with open(p, "rb") as f:
-        for chunk in iter(lambda: f.read(1 << 20), b""):
-            h.update(chunk)
-    return h.hexdigest()
+        return hashlib.file_digest(f, "sha256").hexdigest()
 
 
 def verify_checksums() -> dict[str, str]:
@@ -247,7 +244,7 @@ class MultiGnssDataset:
     arp_position: np.ndarray
     source: Path
     rtklib: dict
-    fixes: dict = None
+    fixes: dict = field(default_factory=dict)
 
 
 #: Where the course's own fixes of TLSE are stored, inside the data set's folder.
