@@ -24,6 +24,9 @@ def test_notebook_executes(path, tmp_path, monkeypatch):
     # Headless like CI and grading: widgets stay silent, figures go nowhere.
     monkeypatch.setenv("MPLBACKEND", "Agg")
     monkeypatch.setenv("MCSENSORS_HEADLESS", "1")
+    # An old spelling of the library (kept for one release with a "mcsensors: ... use ..." warning) is an
+    # error here, so no notebook teaches a name that is about to go.
+    monkeypatch.setenv("PYTHONWARNINGS", "error:mcsensors:DeprecationWarning")
     nb = nbformat.read(path, as_version=4)
     lecture = path.parent.name == "lectures"
     if lecture:   # one run for both: the execution and the legends of every figure
