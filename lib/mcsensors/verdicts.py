@@ -424,56 +424,145 @@ def apply(nb, p: Plan | None):
 # ---- a library without the answers -------------------------------------------------------------
 
 class _Refs(ast.NodeVisitor):
+    """The names a definition reads: bare names, and ``base.attr`` where ``base`` is a bare name."""
+
     def __init__(self):
-        self.names = set()
+        self.names, self.attrs = set(), set()
 
     def visit_Name(self, node):
         self.names.add(node.id)
 
     def visit_Attribute(self, node):
+        if isinstance(node.value, ast.Name):
+            self.attrs.add((node.value.id, node.attr))
         self.generic_visit(node)
 
 
-def _stub_module(source: str, forbidden: set, modname: str) -> tuple[str, set]:
-    """``source`` with the bodies of ``forbidden`` top-level functions (and the private helpers only
-    they use) replaced by a ``raise``; returns the new source and the names stubbed."""
-    tree = ast.parse(source)
-    defs = {n.name: n for n in tree.body if isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef))}
+_DEFS = (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)
 
-    def refs(node):
-        v = _Refs()
+
+@dataclass
+class _Module:
+    """One file of the package: its top-level definitions and what its imports bind to."""
+    name: str   # dotted, relative to the package: "" (its __init__), "gnss" (gnss/__init__.py), "gnss.fix"
+    path: Path
+    tree: ast.Module
+    defs: dict
+    imports: dict = field(default_factory=dict)  # local name -> ("module", mod) or ("name", mod, name)
+
+
+def _modules(src: Path, skip=()) -> dict:
+    """``{dotted name: _Module}`` for every ``.py`` file under ``src``, with its package-internal imports."""
+    mods = {}
+    for p in sorted(src.rglob("*.py")):
+        rel = p.relative_to(src)
+        if "__pycache__" in rel.parts or (len(rel.parts) == 1 and rel.name in skip):
+            continue
+        parts = rel.with_suffix("").parts
+        parts = parts[:-1] if parts[-1] == "__init__" else parts
+        tree = ast.parse(p.read_text(encoding="utf-8"))
+        mods[".".join(parts)] = _Module(".".join(parts), p, tree,
+                                        {n.name: n for n in tree.body if isinstance(n, _DEFS)})
+    for m in mods.values():
+        here = m.name.split(".") if m.name else []
+        if m.path.name != "__init__.py":
+            here = here[:-1]  # the package this file is in
+        for node in ast.walk(m.tree):  # imports inside functions too (several modules import lazily)
+            if isinstance(node, ast.ImportFrom):
+                if node.level:
+                    if node.level - 1 > len(here):
+                        continue
+                    base = here[:len(here) - (node.level - 1)] + (node.module.split(".") if node.module else [])
+                elif node.module == "mcsensors" or (node.module or "").startswith("mcsensors."):
+                    base = node.module.split(".")[1:]
+                else:
+                    continue
+                for a in node.names:
+                    sub = ".".join(base + [a.name])
+                    m.imports[a.asname or a.name] = (("module", sub) if sub in mods
+                                                     else ("name", ".".join(base), a.name))
+            elif isinstance(node, ast.Import):
+                for a in node.names:
+                    sub = a.name.split(".")[1:]
+                    if a.asname and a.name.startswith("mcsensors.") and ".".join(sub) in mods:
+                        m.imports[a.asname] = ("module", ".".join(sub))
+    return mods
+
+
+def _resolve(mods: dict, mod: str, name: str):
+    """``(module, name)`` of the definition that ``name`` in ``mod`` is, following re-exports; or None."""
+    for _ in range(len(mods) + 1):
+        m = mods.get(mod)
+        if m is None:
+            return None
+        if name in m.defs:
+            return mod, name
+        imp = m.imports.get(name)
+        if imp is None or imp[0] != "name":
+            return None
+        _, mod, name = imp
+    return None
+
+
+def _stub_plan(mods: dict, bad: set) -> set:
+    """Every ``(module, name)`` to stub: ``bad``, and the private definitions that only ``bad`` uses.
+
+    "Uses" is read across files: a name that another file imports and uses in code that stays (a
+    public function, module-level code) is needed, wherever it is defined, so a private helper that
+    another module still calls is kept. Within one top-level module or package (``gnss/*.py`` are
+    one), what a forbidden function calls counts as used, as it always has for one file; so a
+    module split into a package stubs what it stubbed as one file. A forbidden function of another
+    module (``widgets/gps.py`` calling ``gnss.solve_position``) keeps nothing of its module alive.
+    """
+    def unit(mod):
+        return mod.partition(".")[0]
+
+    def refs(mod, node):
+        m, v = mods[mod], _Refs()
         v.visit(node)
-        return v.names & set(defs)
+        out = {_resolve(mods, mod, n) for n in v.names}
+        for base, attr in v.attrs:
+            imp = m.imports.get(base)
+            if imp is not None and imp[0] == "module":
+                out.add(_resolve(mods, imp[1], attr))
+        return out - {None}
 
-    def closure(start):
-        seen, todo = set(), list(start)
+    def closure(start, stop=frozenset()):
+        """What ``start`` reaches; a ``stop`` definition reached from another unit is not entered."""
+        seen, entered, todo = set(), set(), [(k, True) for k in start]
         while todo:
-            n = todo.pop()
-            if n in seen:
+            key, enter = todo.pop()
+            seen.add(key)
+            if key in entered or not (enter or key not in stop):
                 continue
-            seen.add(n)
-            todo.extend(refs(defs[n]) - seen)
+            entered.add(key)
+            todo.extend((k, unit(k[0]) == unit(key[0])) for k in refs(key[0], mods[key[0]].defs[key[1]]))
         return seen
 
-    bad = {n for n in forbidden if n in defs}
-    # what the rest of the module needs stays: module-level code and every public name not forbidden
-    top_refs = set()
-    for n in tree.body:
-        if not isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
-            top_refs |= refs(n)
-    needed = closure({n for n in defs if not n.startswith("_") and n not in bad} | top_refs - bad)
-    stub = bad | {n for n in closure(bad) if n.startswith("_") and n not in needed}
-    for n in stub:
-        node = defs[n]
+    # what the rest of the package needs stays: module-level code and every public name not forbidden
+    roots = set()
+    for mod, m in mods.items():
+        roots |= {(mod, n) for n in m.defs if not n.startswith("_")}
+        for node in m.tree.body:
+            if not isinstance(node, _DEFS):
+                roots |= refs(mod, node)
+    needed = closure(roots - bad, stop=bad)
+    return bad | {k for k in closure(bad) if k[1].startswith("_") and k not in needed}
+
+
+def _stub_source(m: _Module, names: set, label: dict) -> str:
+    """``m``'s source with the bodies of the functions ``names`` replaced by a ``raise``."""
+    for n in names:
+        node = m.defs[n]
         if isinstance(node, ast.ClassDef):
             continue
-        msg = (f"{modname}.{n} is not available while grading: the assignment asks you to write this "
-               f"computation yourself")
+        msg = (f"{label.get(n, 'mcsensors.' + m.name + '.' + n)} is not available while grading: the "
+               f"assignment asks you to write this computation yourself")
         node.body = [ast.Raise(exc=ast.Call(func=ast.Name("NotImplementedError", ast.Load()),
                                             args=[ast.Constant(msg)], keywords=[]), cause=None)]
         node.decorator_list = []
-    ast.fix_missing_locations(tree)
-    return ast.unparse(tree), stub
+    ast.fix_missing_locations(m.tree)
+    return ast.unparse(m.tree)
 
 
 _INSTRUCTOR_MODULES = ("course.py", "sandbox.py", "classgen.py", "verdicts.py", "codeflags.py")
@@ -482,14 +571,33 @@ _INSTRUCTOR_MODULES = ("course.py", "sandbox.py", "classgen.py", "verdicts.py", 
 def stub_library(dest, forbidden: dict, package_dir=None) -> tuple[Path, dict]:
     """Copy the ``mcsensors`` package to ``dest/mcsensors`` with ``forbidden`` functions stubbed.
 
-    ``forbidden`` maps module names (``"accelerometer"``) to function names. Instructor modules are
-    left out. Returns the folder to put first on the kernel's ``sys.path`` and ``{module: stubbed}``.
+    ``forbidden`` maps module names to function names. A key may name a module (``"accelerometer"``),
+    a package (``"gnss"``: each name is stubbed in the file that defines it, found through the
+    ``from .fix import solve_position`` of its ``__init__.py``) or a file of a package
+    (``"gnss.fix"``). The private helpers that only stubbed functions use are stubbed too.
+    Instructor modules are left out. Returns the folder to put first on the kernel's ``sys.path``
+    and ``{module: stubbed}``, keyed by the file that was changed (``"gnss.fix"``).
     """
     src = Path(package_dir or Path(__file__).resolve().parent)
     out = Path(dest) / "mcsensors"
     if out.exists():
         shutil.rmtree(out)
-    stubbed = {}
+    mods = _modules(src, skip=_INSTRUCTOR_MODULES)
+    unknown = set(forbidden) - set(mods)
+    if unknown:
+        raise ValueError(f"FORBIDDEN names modules that mcsensors does not have: {sorted(unknown)}")
+    bad, label = set(), {}
+    for mod, names in forbidden.items():
+        found = {n: _resolve(mods, mod, n) for n in names}
+        missing = {n for n, k in found.items() if k is None}
+        if missing:
+            raise ValueError(f"FORBIDDEN names {sorted(missing)} are not functions of mcsensors.{mod}")
+        for n, k in found.items():
+            bad.add(k)
+            label.setdefault(k, f"mcsensors.{mod}.{n}")
+    plan: dict = {}
+    for mod, n in _stub_plan(mods, bad):
+        plan.setdefault(mod, set()).add(n)
     for p in sorted(src.rglob("*")):
         rel = p.relative_to(src)
         if "__pycache__" in rel.parts or p.suffix in (".pyc",) or (len(rel.parts) == 1 and rel.name in _INSTRUCTOR_MODULES):
@@ -499,20 +607,13 @@ def stub_library(dest, forbidden: dict, package_dir=None) -> tuple[Path, dict]:
             target.mkdir(parents=True, exist_ok=True)
             continue
         target.parent.mkdir(parents=True, exist_ok=True)
-        mod = ".".join(rel.with_suffix("").parts)
-        names = set(forbidden.get(mod, ()))
-        if p.suffix == ".py" and names:
-            text, done = _stub_module(p.read_text(encoding="utf-8"), names, f"mcsensors.{mod}")
-            missing = names - done
-            if missing:
-                raise ValueError(f"FORBIDDEN names {sorted(missing)} are not functions of mcsensors.{mod}")
-            target.write_text(text, encoding="utf-8")
-            stubbed[mod] = sorted(done)
-        else:
-            shutil.copyfile(p, target)
-    unknown = set(forbidden) - {".".join(p.relative_to(src).with_suffix("").parts) for p in src.rglob("*.py")}
-    if unknown:
-        raise ValueError(f"FORBIDDEN names modules that mcsensors does not have: {sorted(unknown)}")
+        shutil.copyfile(p, target)
+    stubbed = {}
+    for mod, names in sorted(plan.items()):
+        m = mods[mod]
+        text = _stub_source(m, names, {n: label[(mod, n)] for n in names if (mod, n) in label})
+        (out / m.path.relative_to(src)).write_text(text, encoding="utf-8")
+        stubbed[mod] = sorted(names)
     return Path(dest), stubbed
 
 

@@ -134,21 +134,83 @@ def test_answers_travel_as_plain_data_only():
     assert repr(grading.decode(grading.encode(object()))).startswith("<a object")
 
 
-def test_the_stubbed_library_has_no_answers(tmp_path):
-    lib, stubbed = verdicts.stub_library(tmp_path, {"accelerometer": ("calibrate", "h_a"), "gnss": ("solve_position",)})
-    assert "calibrate" in stubbed["accelerometer"] and not (lib / "mcsensors" / "course.py").exists()
-    code = ("import mcsensors.accelerometer as a, numpy as np\n"
-            "assert a.__file__.startswith(%r)\n"
-            "try:\n    a.calibrate(np.zeros((10, 3)))\nexcept NotImplementedError as e:\n    print('blocked:', e)\n"
-            "print(a.simulate_static_poses([1, 1, 1, 0, 0, 0], n_poses=6, samples_per_pose=2, "
-            "rng=np.random.default_rng(0)).shape)\n" % str(lib))
+def _run_on(lib, code):
+    """``code`` run by a fresh Python that imports ``mcsensors`` from ``lib``; it must succeed."""
     out = subprocess.run([sys.executable, "-c", code], env={**os.environ, "PYTHONPATH": str(lib)},
                          capture_output=True, text=True)
     assert out.returncode == 0, out.stderr
+    return out
+
+
+def test_the_stubbed_library_has_no_answers(tmp_path):
+    lib, stubbed = verdicts.stub_library(tmp_path, {"accelerometer": ("calibrate", "h_a"), "gnss": ("solve_position",)})
+    assert "calibrate" in stubbed["accelerometer"] and not (lib / "mcsensors" / "course.py").exists()
+    out = _run_on(lib, "import mcsensors.accelerometer as a, numpy as np\n"
+                       "assert a.__file__.startswith(%r)\n"
+                       "try:\n    a.calibrate(np.zeros((10, 3)))\nexcept NotImplementedError as e:\n"
+                       "    print('blocked:', e)\n"
+                       "print(a.simulate_static_poses([1, 1, 1, 0, 0, 0], n_poses=6, samples_per_pose=2, "
+                       "rng=np.random.default_rng(0)).shape)\n" % str(lib))
     assert "blocked: mcsensors.accelerometer.calibrate is not available while grading" in out.stdout
     assert "(12, 3)" in out.stdout, "what the assignment does not ask for still works"
     with pytest.raises(ValueError, match="not functions"):
         verdicts.stub_library(tmp_path / "x", {"accelerometer": ("no_such_function",)})
+
+
+# A throwaway library with a module split into a package: calc/ re-exports solve from calc/fit.py,
+# whose helpers live in calc/core.py; a sibling file and another module import some of them.
+_PACKAGE = {
+    "__init__.py": "",
+    "calc/__init__.py": "from .fit import solve\nfrom .sim import simulate\n",
+    "calc/core.py": "def _shared(x):\n    return x + 1\n\n\ndef _only_solve(x):\n    return 2 * x\n\n\n"
+                    "def _for_other(x):\n    return 3 * x\n",
+    "calc/fit.py": "from .core import _for_other, _only_solve, _shared\n\n\n"
+                   "def solve(x):\n    return _only_solve(_shared(x)) + _for_other(x)\n",
+    "calc/sim.py": "from .core import _shared\n\n\ndef simulate(x):\n    return _shared(x)\n",
+    "other.py": "from . import calc\nfrom .calc.core import _for_other\n\n\n"
+                "def triple(x):\n    return _for_other(x)\n\n\ndef via_solve(x):\n    return calc.solve(x)\n",
+}
+
+
+@pytest.fixture
+def split_library(tmp_path):
+    src = tmp_path / "src" / "mcsensors"
+    for name, text in _PACKAGE.items():
+        (src / name).parent.mkdir(parents=True, exist_ok=True)
+        (src / name).write_text(text)
+    return src
+
+
+@pytest.mark.parametrize("key", ["calc", "calc.fit"])
+def test_a_forbidden_function_of_a_package_is_stubbed_where_it_is_defined(split_library, tmp_path, key):
+    lib, stubbed = verdicts.stub_library(tmp_path / "out", {key: ("solve",)}, package_dir=split_library)
+    # _shared stays (calc/sim.py uses it), so does _for_other (other.py uses it); calling the forbidden
+    # calc.solve from other.py keeps none of solve's helpers alive
+    assert stubbed == {"calc.fit": ["solve"], "calc.core": ["_only_solve"]}
+    out = _run_on(lib, "import mcsensors.calc as c, mcsensors.calc.fit as f, mcsensors.other as o\n"
+                       "assert c.solve is f.solve and c.__file__.startswith(%r)\n"
+                       "print(c.simulate(1), o.triple(1))\n"
+                       "for g in (c.solve, o.via_solve):\n"
+                       "    try:\n        g(1)\n    except NotImplementedError as e:\n"
+                       "        print('blocked:', e)\n" % str(lib))
+    assert out.stdout.splitlines()[0] == "2 3", "what the assignment does not ask for still works"
+    assert out.stdout.count(f"blocked: mcsensors.{key}.solve is not available while grading") == 2
+
+
+def test_forbidden_names_of_a_package_must_exist(split_library, tmp_path):
+    with pytest.raises(ValueError, match=r"\['simulated'\] are not functions of mcsensors.calc"):
+        verdicts.stub_library(tmp_path / "x", {"calc": ("solve", "simulated")}, package_dir=split_library)
+    with pytest.raises(ValueError, match="not functions of mcsensors.calc.sim"):
+        verdicts.stub_library(tmp_path / "x", {"calc.sim": ("solve",)}, package_dir=split_library)
+    with pytest.raises(ValueError, match=r"does not have: \['calc.nope'\]"):
+        verdicts.stub_library(tmp_path / "x", {"calc.nope": ("solve",)}, package_dir=split_library)
+
+
+def test_a_private_helper_another_module_uses_is_not_stubbed(tmp_path):
+    # accelerometer.cramer_rao_bound and dorveaux use triaxial._norm_jacobian; fit_norm's own
+    # residuals go with it
+    stubbed = verdicts.stub_library(tmp_path, {"triaxial": ("fit_norm",)})[1]
+    assert "_norm_jacobian" not in stubbed["triaxial"] and "_norm_residuals" in stubbed["triaxial"]
 
 
 def test_forbidden_opencv_functions_raise_in_the_grading_kernel():
