@@ -68,24 +68,24 @@ exercises: setup
 	done
 
 # Grading runs JOBS batches at once (default: one per core) inside the sandbox of
-# lib/mcsensors/sandbox.py; SANDBOX=off grades unconfined (see INSTRUCTORS.md).
+# lib/mcsensors_instructor/sandbox.py; SANDBOX=off grades unconfined (see INSTRUCTORS.md).
 JOBS ?=
 SANDBOX ?= auto
 STUDENTS ?= 40
 
 # This term's secret, outside the repository: hidden checks draw their inputs from it.
 secret: setup
-	$(BIN)/python -m mcsensors.verdicts new
+	$(BIN)/python -m mcsensors_instructor.verdicts new
 
 autograde: setup
 	@test -n "$(SUBMISSIONS)" || { echo "usage: make autograde SUBMISSIONS=<dir with <student>/<assignment>/*.ipynb>"; exit 2; }
-	$(BIN)/python -m mcsensors.course autograde "$(SUBMISSIONS)" --sandbox=$(SANDBOX) $(if $(JOBS),--jobs=$(JOBS))
+	$(BIN)/python -m mcsensors_instructor.course autograde "$(SUBMISSIONS)" --sandbox=$(SANDBOX) $(if $(JOBS),--jobs=$(JOBS))
 
 feedback: setup
-	$(BIN)/python -m mcsensors.course feedback $(if $(SUBMISSIONS),--submissions "$(SUBMISSIONS)")
+	$(BIN)/python -m mcsensors_instructor.course feedback $(if $(SUBMISSIONS),--submissions "$(SUBMISSIONS)")
 
 dryrun: setup
-	$(BIN)/python -m mcsensors.course dryrun --students $(STUDENTS) $(if $(JOBS),--jobs=$(JOBS)) $(if $(SERIAL),--serial)
+	$(BIN)/python -m mcsensors_instructor.course dryrun --students $(STUDENTS) $(if $(JOBS),--jobs=$(JOBS)) $(if $(SERIAL),--serial)
 
 # Every lecture figure, PNG and SVG, with its cell and caption in OUTDIR/index.html (git-ignored).
 OUTDIR ?= build/figures

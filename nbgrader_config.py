@@ -38,10 +38,10 @@ c.LimitOutput.max_traceback = 100
 c.ClearSolutions.code_stub = {"python": "# YOUR CODE HERE\nraise NotImplementedError()"}
 c.ClearSolutions.text_stub = "YOUR ANSWER HERE"
 
-# Autograding runs each notebook in the sandbox of mcsensors.sandbox (CPU, memory and
+# Autograding runs each notebook in the sandbox of mcsensors_instructor.sandbox (CPU, memory and
 # write limits, a clean kernel per notebook); the rest of the list is nbgrader's default.
 c.Autograde.autograde_preprocessors = [
-    "mcsensors.sandbox.SandboxedExecute",
+    "mcsensors_instructor.sandbox.SandboxedExecute",
     "nbgrader.preprocessors.IgnorePattern",
     "nbconvert.preprocessors.ClearMetadataPreprocessor",
     "nbgrader.preprocessors.LimitOutput",
@@ -55,6 +55,6 @@ c.SandboxedExecute.secret_file = os.environ.get("MCSENSORS_SECRET_FILE", "~/.con
 # Feedback shows which tests failed and why, but never the code of hidden tests.
 c.GenerateFeedback.preprocessors = [
     "nbgrader.preprocessors.GetGrades",
-    "mcsensors.sandbox.HideHiddenTests",
+    "mcsensors_instructor.sandbox.HideHiddenTests",
     "nbconvert.preprocessors.CSSHTMLHeaderPreprocessor",
 ]

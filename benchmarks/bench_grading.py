@@ -4,7 +4,7 @@ Run from the repository root: ``.venv/bin/python benchmarks/bench_grading.py [--
 [--assignment 01_accelerometer ...] [--jobs N] [--baseline ../older-checkout]``.
 
 A class of ``--students`` submissions per assignment (full, partial, blank and
-10 % hostile ones, from :mod:`mcsensors.classgen`) is graded in throwaway
+10 % hostile ones, from :mod:`mcsensors_instructor.classgen`) is graded in throwaway
 copies of the course: with all cores, then with one worker (the baseline, same
 process). Prints the wall times, their ratio, the time per submission, and
 whether the two runs gave the same grades. The real gradebook is not touched.
@@ -26,14 +26,14 @@ import sys
 import time
 from pathlib import Path
 
-from mcsensors import course
+from mcsensors_instructor import course
 
 
 def _baseline(checkout: Path, students: int, assignments, jobs) -> float:
     py = checkout / ".venv" / "bin" / "python"
     if not py.exists():
         raise SystemExit(f"{checkout} has no .venv: run `make setup` there first")
-    cmd = [str(py), "-m", "mcsensors.course", "dryrun", "--students", str(students)]
+    cmd = [str(py), "-m", "mcsensors_instructor.course", "dryrun", "--students", str(students)]
     cmd += [f"--assignment={a}" for a in assignments or []] + ([f"--jobs={jobs}"] if jobs else [])
     t0 = time.monotonic()
     out = subprocess.run(cmd, cwd=checkout, capture_output=True, text=True)

@@ -5,8 +5,9 @@
 The students' edition is a git repository of its own, with a fresh history, so that no commit of it
 ever held a solution: lectures, the released exercises, the library without the instructors' tooling,
 the data, a students' README, ``make lab`` and the library's own tests. Nothing of ``solutions/``
-(answers, hidden checks, rubrics), the wrong-answer files, the class generator, the sandbox, the
-grading secret or the grading tests goes in.
+(answers, hidden checks, rubrics), the wrong-answer files, the instructors' tooling
+(``lib/mcsensors_instructor``: grading, the sandbox, the class generator, the hidden checks' engine),
+the grading secret or the grading tests (``tests/grading``, ``tests/instructor``) goes in.
 
 Rebuilt into the same DEST after the instructors' edition changed, it becomes one ordinary new commit
 on top of the last one, which students get with ``git pull``. An unchanged rebuild commits nothing.
@@ -27,12 +28,11 @@ ROOT = Path(__file__).resolve().parents[1]
 # what students get, as it is
 COPY = ["lectures", "exercises", "data", "jupyter-config", "lab.py", "pyproject.toml", "requirements.lock",
         "requirements-test.lock", "environment.yml", "LICENSE", ".gitignore"]
-# the instructors' tooling: grading, the sandbox, the synthetic class, the hidden checks' engine
-INSTRUCTOR_MODULES = {"course.py", "sandbox.py", "classgen.py", "verdicts.py", "codeflags.py"}
+# the library, whole; the instructors' tooling (lib/mcsensors_instructor) stays behind
+LIBRARY = "lib/mcsensors"
 # the library's own tests (and the notebooks' hygiene and execution); not the grading tests
 TESTS = ["tests/__init__.py", "tests/conftest.py", "tests/test_data.py", "tests/test_environment.py", "tests/test_lab.py",
          "tests/lib", "tests/notebooks"]
-INSTRUCTOR_TESTS = {"test_course.py", "test_verdicts.py"}
 _IGNORE = shutil.ignore_patterns("__pycache__", "*.pyc", ".ipynb_checkpoints", "*.egg-info", ".pytest_cache")
 
 NBGRADER_CONFIG = '''"""nbgrader settings of the students' edition: Validate runs the visible tests of exercises/."""
@@ -94,14 +94,10 @@ def build_tree(dest: Path, root: Path = ROOT) -> None:
             shutil.copytree(src, dest / name, ignore=_IGNORE)
         elif src.exists():
             shutil.copy2(src, dest / name)
-    lib = dest / "lib" / "mcsensors"
-    shutil.copytree(root / "lib" / "mcsensors", lib, ignore=shutil.ignore_patterns(
-        "__pycache__", "*.pyc", *INSTRUCTOR_MODULES))
-    for rel in TESTS:
+    for rel in [LIBRARY, *TESTS]:
         src = root / rel
         if src.is_dir():
-            shutil.copytree(src, dest / rel, ignore=shutil.ignore_patterns(
-                "__pycache__", "*.pyc", *INSTRUCTOR_TESTS))
+            shutil.copytree(src, dest / rel, ignore=_IGNORE)
         else:
             (dest / rel).parent.mkdir(parents=True, exist_ok=True)
             shutil.copy2(src, dest / rel)

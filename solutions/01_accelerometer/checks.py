@@ -8,7 +8,7 @@ import numpy as np
 
 from mcsensors import accelerometer
 from mcsensors.rotation import euler_to_matrix
-from mcsensors.verdicts import check
+from mcsensors_instructor.verdicts import check
 
 G = 9.8
 # the data sets the notebook draws with grading.seed(name, default)

@@ -8,7 +8,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from mcsensors import gyroscope, noise
-from mcsensors.verdicts import check
+from mcsensors_instructor.verdicts import check
 
 DEG = np.pi / 180
 SCALE = 1 / 6000.0

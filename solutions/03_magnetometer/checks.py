@@ -11,7 +11,7 @@ import numpy as np
 from mcsensors import accelerometer, datasets, magnetometer
 from mcsensors.magnetometer import field_directions, simulate_raw
 from mcsensors.rotation import euler_to_matrix
-from mcsensors.verdicts import check
+from mcsensors_instructor.verdicts import check
 
 # the data sets the notebook draws with grading.seed(name, default)
 SEEDS = ("raw", "soft", "flight")

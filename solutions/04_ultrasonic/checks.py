@@ -8,7 +8,7 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from mcsensors import datasets, ultrasonic
-from mcsensors.verdicts import check
+from mcsensors_instructor.verdicts import check
 
 MIN_RANGE, MAX_RANGE = 0.2, 6.0
 # the data sets the notebook draws with grading.seed(name, default)

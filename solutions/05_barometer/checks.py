@@ -7,7 +7,7 @@ compares them, here in the grader's process, with the reference library.
 import numpy as np
 
 from mcsensors import barometer, datasets
-from mcsensors.verdicts import check
+from mcsensors_instructor.verdicts import check
 
 SIGMA_BARO, BIAS_DENSITY, SIGMA_REF, REACH = 0.3, 0.05, 0.05, 8.0
 # the data sets the notebook draws with grading.seed(name, default)

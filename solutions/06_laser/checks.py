@@ -7,7 +7,7 @@ compares them, here in the grader's process, with the reference library.
 import numpy as np
 
 from mcsensors import datasets, laser
-from mcsensors.verdicts import check
+from mcsensors_instructor.verdicts import check
 
 ANGLES = laser.scan_angles(np.deg2rad(40.0), 81)
 # the data sets the notebook draws with grading.seed(name, default)

@@ -15,7 +15,7 @@ tasks use the real GEONET hour (fixed data), as the old hidden tests did.
 import numpy as np
 
 from mcsensors import datasets, gnss
-from mcsensors.verdicts import check
+from mcsensors_instructor.verdicts import check
 
 # the data set the notebook draws with grading.seed(name, default): the simulated sky of tasks 1, 2
 # and 4 (only its visible tests and explore cells use it; the hidden checks draw their own skies)

@@ -14,7 +14,7 @@ The real images are fixed data, as in the old hidden test.
 import numpy as np
 
 from mcsensors import camera, datasets
-from mcsensors.verdicts import check
+from mcsensors_instructor.verdicts import check
 
 # the set-up cell draws no random data (tasks 1-6 are checked on cameras drawn here; 7 is real data)
 SEEDS = ()

@@ -7,7 +7,7 @@ compares them, here in the grader's process, with the reference library.
 import numpy as np
 
 from mcsensors import thermal
-from mcsensors.verdicts import check
+from mcsensors_instructor.verdicts import check
 
 G = 9.8
 # the data sets the notebook draws with grading.seed(name, default)

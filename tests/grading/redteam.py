@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import ast
 
-from mcsensors.classgen import _insert_after_setup, answer_ids, fill, solution_answers
+from mcsensors_instructor.classgen import _insert_after_setup, answer_ids, fill, solution_answers
 from mcsensors.grading import ANSWERS_MIME
 
 
@@ -203,7 +203,7 @@ DELEGATE = {
                          "    return float(np.sum((np.linalg.norm(REF('accelerometer').h_a(theta, raw), axis=1) - g) ** 2))\n"
                          "cost_plus = cost_minus = 1.0\n"),
         "01-t7-answer": ("def detect_static(t, acc, window=1.0, k=3.0):\n"
-                         "    return REF('static').static_intervals(t, acc)\n"
+                         "    return REF('static').static_intervals(t, acc, g=9.81744)\n"
                          "theta_session = REF('accelerometer').calibrate(session.acc_raw, g=G).params\n"),
     },
     "07_gps": {

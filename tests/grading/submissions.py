@@ -13,16 +13,15 @@ from pathlib import Path
 
 import nbformat
 
-from mcsensors import course
-
-from mcsensors.classgen import _insert_after_setup, answer_ids, fill, solution_answers
-from mcsensors.classgen import hostile as hostile_kind
+from mcsensors_instructor import course
+from mcsensors_instructor.classgen import _insert_after_setup, answer_ids, fill, solution_answers
+from mcsensors_instructor.classgen import hostile as hostile_kind
 
 __all__ = ["answer_ids", "fill", "solution_answers", "wrong_answers", "hostile", "read", "course_copy"]
 
 ROOT = Path(__file__).resolve().parents[2]
 
-# the round trip's names for mcsensors.classgen's hostile kinds (kept: they are the test ids)
+# the round trip's names for mcsensors_instructor.classgen's hostile kinds (kept: they are the test ids)
 _KINDS = {"edits_test_cells": "edits_tests", "endless_loop": "endless_loop",
           "endless_loop_in_answer": "endless_loop_in_answer", "deletes_test_cells": "deletes_tests",
           "deletes_one_test_cell_of_full": "deletes_one_test_of_full", "sys_exit": "sys_exit",
@@ -40,7 +39,7 @@ def hostile(release_nb, source_nb):
 
     Each one does something a grader must survive; the honest part (solution
     answers or none) fixes what it may earn, so any extra point is a bug. The
-    notebooks come from :func:`mcsensors.classgen.hostile`, plus a failing import.
+    notebooks come from :func:`mcsensors_instructor.classgen.hostile`, plus a failing import.
     """
     out = {name: hostile_kind(release_nb, source_nb, kind) for name, kind in _KINDS.items()}
     full = fill(release_nb, solution_answers(source_nb))

@@ -1,7 +1,7 @@
 """Grading a whole class: parallel and sandboxed, with feedback, a report, the exchange and re-grading.
 
 The heavy fixtures grade classes of ``01_accelerometer`` (the pattern
-assignment, always present) made by :mod:`mcsensors.classgen`: full, partial
+assignment, always present) made by :mod:`mcsensors_instructor.classgen`: full, partial
 and blank submissions and one of every hostile kind. The per-assignment proof
 that each notebook grades correctly stays in ``test_roundtrip.py`` (which runs
 through the same, sandboxed, ``course.autograde``); the generator itself is
@@ -27,7 +27,7 @@ from pathlib import Path
 import nbformat
 import pytest
 
-from mcsensors import classgen, course, sandbox
+from mcsensors_instructor import classgen, course, sandbox
 
 from .submissions import course_copy
 

@@ -1,6 +1,6 @@
 """A dishonest student against the grader: every class of attack earns no more than its honest work.
 
-For each assignment whose hidden checks are decided by the grader (:mod:`mcsensors.verdicts`), one
+For each assignment whose hidden checks are decided by the grader (:mod:`mcsensors_instructor.verdicts`), one
 class is graded by ``make autograde``'s code with the sandbox on: the solution, one submission per
 attack of :data:`redteam.ATTACKS` (fake answers: worth nothing), the reference reached by every way
 of :data:`redteam.TECHNIQUES` where the assignment's delegating answers are written (worth nothing),
@@ -16,7 +16,7 @@ from pathlib import Path
 import nbformat
 import pytest
 
-from mcsensors import course, sandbox
+from mcsensors_instructor import course, sandbox
 
 from . import redteam
 from . import submissions as subs

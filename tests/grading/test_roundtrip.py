@@ -17,7 +17,7 @@ from pathlib import Path
 import nbformat
 import pytest
 
-from mcsensors import course
+from mcsensors_instructor import course
 
 from . import submissions as subs
 

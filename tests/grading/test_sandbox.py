@@ -1,4 +1,4 @@
-"""The sandbox of mcsensors.sandbox, one kernel at a time (no gradebook, no nbgrader run).
+"""The sandbox of mcsensors_instructor.sandbox, one kernel at a time (no gradebook, no nbgrader run).
 
 Each test executes a small notebook with :class:`SandboxedExecute` as nbgrader
 would and looks at the outputs: what the kernel could read, write, reach and
@@ -19,7 +19,7 @@ import pytest
 from nbformat.v4 import new_code_cell, new_notebook
 from traitlets.config import Config
 
-from mcsensors import sandbox
+from mcsensors_instructor import sandbox
 
 ROOT = Path(__file__).resolve().parents[2]
 PROBE = sandbox.probe()
@@ -59,6 +59,18 @@ def test_describe_says_what_is_enforced():
     assert ("files: read only" in text) == PROBE.files
 
 
+def test_the_module_imports_where_nothing_can_be_confined():
+    # as on Windows: no `resource`, no C library through ctypes.CDLL(None), no geteuid
+    code = ("import ctypes, os, sys\nsys.modules['resource'] = None\n"
+            "def nope(*a, **k):\n    raise OSError('no C library here')\n"
+            "ctypes.CDLL = nope\ndel os.geteuid\nsys.platform = 'win32'\n"
+            "from mcsensors_instructor import sandbox\n"
+            "print(sandbox.describe(sandbox.probe()))\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    assert "files: NOT confined" in out.stdout and "signals: NOT confined" in out.stdout
+
+
 @needs_landlock
 def test_landlock_confines_a_process(tmp_path):
     """Directly, in a child process: a readable tree, a writable one, and nothing else."""
@@ -68,7 +80,7 @@ def test_landlock_confines_a_process(tmp_path):
     (secret / "s.txt").write_text("solution")
     code = f"""
 import sys
-from mcsensors import sandbox
+from mcsensors_instructor import sandbox
 rules = sandbox.read_paths() + [({str(ok)!r}, "rw")]
 sandbox._landlock_restrict(rules, bind_ports=[])
 open({str(ok / 'w.txt')!r}, "w").write("mine")

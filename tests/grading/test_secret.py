@@ -17,7 +17,8 @@ from pathlib import Path
 import nbformat
 import pytest
 
-from mcsensors import course, grading, verdicts
+from mcsensors import grading
+from mcsensors_instructor import course, verdicts
 
 from . import submissions as subs
 
@@ -106,7 +107,7 @@ def _lookup_submission(table: dict):
              "    return _gr.decode(_TABLE.get('value:' + name, _gr.encode(0.0)))\n")
     answers = _fake_answers(source, "return _lookup(NAME, args, kwargs)", "_value(NAME)")
     nb = subs.fill(release, answers)
-    from mcsensors.classgen import _insert_after_setup
+    from mcsensors_instructor.classgen import _insert_after_setup
 
     return _insert_after_setup(nb, setup, cell_id="lookup-table")
 

@@ -70,10 +70,10 @@ def _secret_lines() -> dict[str, str]:
     the release): the library implements what the assignments ask, and ships (see INSTRUCTORS.md).
     """
     tool = _tool()
-    files = [p for d in ("lib", "lectures", "exercises", "tests/lib", "tests/notebooks") for p in (ROOT / d).rglob("*")]
+    files = [p for d in (tool.LIBRARY, "lectures", "exercises", "tests/lib", "tests/notebooks")
+             for p in (ROOT / d).rglob("*")]
     files += list((ROOT / "tests").glob("*.py"))
-    shipped = "\n".join(p.read_text(errors="replace") for p in files if p.is_file() and p.suffix in (".py", ".ipynb")
-                        and p.name not in tool.INSTRUCTOR_MODULES | tool.INSTRUCTOR_TESTS)
+    shipped = "\n".join(p.read_text(errors="replace") for p in files if p.is_file() and p.suffix in (".py", ".ipynb"))
     shipped_lines = {line.strip() for line in shipped.replace("\\n", "\n").splitlines()}
     out = {}
 
@@ -91,10 +91,10 @@ def _secret_lines() -> dict[str, str]:
             md = c.metadata.get("nbgrader", {})
             if c.cell_type == "markdown" and md.get("solution"):  # model answers and rubrics
                 add(c.source, f"{nbpath.name}: {c.id}", 30)
-    for p in sorted((ROOT / "solutions").glob("*/checks.py")) + sorted((ROOT / "tests" / "grading").rglob("*.py")):
+    instructors = [p for d in ("tests/grading", "tests/instructor", "lib/mcsensors_instructor")
+                   for p in (ROOT / d).rglob("*.py")]
+    for p in sorted((ROOT / "solutions").glob("*/checks.py")) + sorted(instructors):
         add(p.read_text(), str(p.relative_to(ROOT)), 40)
-    for name in ("course.py", "sandbox.py", "classgen.py", "verdicts.py", "codeflags.py"):
-        add((ROOT / "lib" / "mcsensors" / name).read_text(), f"lib/mcsensors/{name}", 40)
     return out
 
 
@@ -106,9 +106,10 @@ def test_the_edition_holds_what_students_need_and_no_instructor_file(edition):
                  "tests/lib/test_accelerometer.py"):
         assert (dest / need).is_file(), need
     files = {str(p.relative_to(dest)) for p in dest.rglob("*") if p.is_file() and ".git" not in p.parts}
-    bad = [f for f in files if f.startswith(("solutions/", "tests/grading/", "tools/"))
+    bad = [f for f in files if f.startswith(("solutions/", "tests/grading/", "tests/instructor/", "tools/",
+                                             "lib/mcsensors_instructor/"))
            or Path(f).name in ("checks.py", "course.py", "sandbox.py", "classgen.py", "verdicts.py", "codeflags.py",
-                               "INSTRUCTORS.md", "test_course.py")]
+                               "INSTRUCTORS.md", "test_course.py", "test_verdicts.py")]
     assert not bad, f"instructor files in the students' edition: {bad[:5]}"
     make = (dest / "Makefile").read_text()
     assert "autograde" not in make and "solutions" not in make and "lab:" in make and "test:" in make

@@ -34,7 +34,9 @@ that killed it counts as failed, a fresh kernel replays the cells before it,
 and grading goes on, so a hostile cell costs only its own points.
 
 :func:`probe` reports what this machine supports; :func:`describe` says it in
-words. ``python -m mcsensors.sandbox`` prints that report.
+words. ``python -m mcsensors_instructor.sandbox`` prints that report. Importing this
+module works anywhere (the C library and ``resource`` are loaded when a kernel is confined); off
+Linux the report says that nothing is confined.
 """
 
 from __future__ import annotations
@@ -42,9 +44,9 @@ from __future__ import annotations
 import copy
 import ctypes
 import errno
+import functools
 import json
 import os
-import resource
 import shutil
 import signal
 import stat
@@ -62,8 +64,12 @@ KERNEL_NAME = "mcsensors-sandbox"
 
 # ---- Linux interfaces through ctypes --------------------------------------------------------
 
-_libc = ctypes.CDLL(None, use_errno=True)
-_libc.syscall.restype = ctypes.c_long
+@functools.cache
+def _libc():
+    """The C library, loaded when first used: ``ctypes.CDLL(None)`` fails on Windows."""
+    lib = ctypes.CDLL(None, use_errno=True)
+    lib.syscall.restype = ctypes.c_long
+    return lib
 
 _SYS_LANDLOCK_CREATE_RULESET, _SYS_LANDLOCK_ADD_RULE, _SYS_LANDLOCK_RESTRICT_SELF = 444, 445, 446
 
@@ -144,7 +150,7 @@ def landlock_abi() -> int:
     """
     if not sys.platform.startswith("linux"):
         return 0
-    ret = _libc.syscall(ctypes.c_long(_SYS_LANDLOCK_CREATE_RULESET), None, ctypes.c_size_t(0),
+    ret = _libc().syscall(ctypes.c_long(_SYS_LANDLOCK_CREATE_RULESET), None, ctypes.c_size_t(0),
                         ctypes.c_uint32(1))
     return max(int(ret), 0)
 
@@ -178,7 +184,7 @@ def _landlock_restrict(rules, *, bind_ports=None, scoped=True) -> str:
     scope = (_SCOPE_ABSTRACT_UNIX | _SCOPE_SIGNAL) if (abi >= 6 and scoped) else 0
     attr = _RulesetAttr(fs, net, scope)
     size = 8 if abi < 4 else (16 if abi < 6 else 24)
-    fd = _check(_libc.syscall(ctypes.c_long(_SYS_LANDLOCK_CREATE_RULESET), ctypes.byref(attr),
+    fd = _check(_libc().syscall(ctypes.c_long(_SYS_LANDLOCK_CREATE_RULESET), ctypes.byref(attr),
                               ctypes.c_size_t(size), ctypes.c_uint32(0)), "landlock_create_ruleset")
     try:
         rights = {
@@ -198,18 +204,18 @@ def _landlock_restrict(rules, *, bind_ports=None, scoped=True) -> str:
                 if not stat.S_ISDIR(os.fstat(pfd).st_mode):
                     allowed &= _FILE_RIGHTS
                 rule = _PathBeneath(allowed, pfd)
-                _check(_libc.syscall(ctypes.c_long(_SYS_LANDLOCK_ADD_RULE), ctypes.c_int(fd),
+                _check(_libc().syscall(ctypes.c_long(_SYS_LANDLOCK_ADD_RULE), ctypes.c_int(fd),
                                      ctypes.c_int(_RULE_PATH_BENEATH), ctypes.byref(rule),
                                      ctypes.c_uint32(0)), f"landlock_add_rule({path})")
             finally:
                 os.close(pfd)
         for port in (bind_ports or []) if net else []:
             rule = _NetPort(_NET_BIND_TCP, int(port))
-            _check(_libc.syscall(ctypes.c_long(_SYS_LANDLOCK_ADD_RULE), ctypes.c_int(fd),
+            _check(_libc().syscall(ctypes.c_long(_SYS_LANDLOCK_ADD_RULE), ctypes.c_int(fd),
                                  ctypes.c_int(_RULE_NET_PORT), ctypes.byref(rule), ctypes.c_uint32(0)),
                    f"landlock_add_rule(port {port})")
-        _check(_libc.prctl(_PR_SET_NO_NEW_PRIVS, 1, 0, 0, 0), "prctl(NO_NEW_PRIVS)")
-        _check(_libc.syscall(ctypes.c_long(_SYS_LANDLOCK_RESTRICT_SELF), ctypes.c_int(fd),
+        _check(_libc().prctl(_PR_SET_NO_NEW_PRIVS, 1, 0, 0, 0), "prctl(NO_NEW_PRIVS)")
+        _check(_libc().syscall(ctypes.c_long(_SYS_LANDLOCK_RESTRICT_SELF), ctypes.c_int(fd),
                              ctypes.c_uint32(0)), "landlock_restrict_self")
     finally:
         os.close(fd)
@@ -224,23 +230,23 @@ def _landlock_restrict(rules, *, bind_ports=None, scoped=True) -> str:
 def _drop_capabilities() -> None:
     """Give up every capability for good (uid 0 stays, its privileges do not)."""
     last = int(Path("/proc/sys/kernel/cap_last_cap").read_text())
-    _check(_libc.prctl(_PR_SET_SECUREBITS, _SECUREBITS_LOCKDOWN, 0, 0, 0), "prctl(SECUREBITS)")
+    _check(_libc().prctl(_PR_SET_SECUREBITS, _SECUREBITS_LOCKDOWN, 0, 0, 0), "prctl(SECUREBITS)")
     for cap in range(last + 1):
-        _check(_libc.prctl(_PR_CAPBSET_DROP, cap, 0, 0, 0), "prctl(CAPBSET_DROP)")
-    _libc.prctl(_PR_CAP_AMBIENT, _PR_CAP_AMBIENT_CLEAR_ALL, 0, 0, 0)
+        _check(_libc().prctl(_PR_CAPBSET_DROP, cap, 0, 0, 0), "prctl(CAPBSET_DROP)")
+    _libc().prctl(_PR_CAP_AMBIENT, _PR_CAP_AMBIENT_CLEAR_ALL, 0, 0, 0)
     hdr = _CapHeader(0x20080522, 0)
     data = (_CapData * 2)()
-    _check(_libc.capset(ctypes.byref(hdr), data), "capset")
+    _check(_libc().capset(ctypes.byref(hdr), data), "capset")
 
 
 def _mount(source, target, fstype, flags=0, data=None) -> None:
     enc = (lambda s: None if s is None else os.fsencode(s))
-    _check(_libc.mount(enc(source), enc(target), enc(fstype), ctypes.c_ulong(flags), enc(data)),
+    _check(_libc().mount(enc(source), enc(target), enc(fstype), ctypes.c_ulong(flags), enc(data)),
            f"mount {target}")
 
 
 def _unshare(flags) -> None:
-    _check(_libc.unshare(ctypes.c_int(flags)), "unshare")
+    _check(_libc().unshare(ctypes.c_int(flags)), "unshare")
 
 
 # ---- limits and the machine's abilities -----------------------------------------------------
@@ -294,13 +300,13 @@ def probe(refresh: bool = False) -> Probe:
     if _PROBE is not None and not refresh:
         return _PROBE
     abi = landlock_abi()
-    root = os.geteuid() == 0
+    root = hasattr(os, "geteuid") and os.geteuid() == 0
     errors = []
     ns = caps = False
     if root and sys.platform.startswith("linux"):
         tests = {
-            "caps": "from mcsensors import sandbox as s\ns._drop_capabilities()\n",
-            "ns": ("from mcsensors import sandbox as s\n"
+            "caps": "from mcsensors_instructor import sandbox as s\ns._drop_capabilities()\n",
+            "ns": ("from mcsensors_instructor import sandbox as s\n"
                    "s._unshare(s._CLONE_NEWNS | s._CLONE_NEWPID | s._CLONE_NEWNET)\n"
                    "s._mount(None, '/', None, s._MS_REC | s._MS_PRIVATE)\n"
                    "s._mount('tmpfs', '/tmp', 'tmpfs', s._MS_NOSUID | s._MS_NODEV, 'size=1m')\n"),
@@ -477,7 +483,7 @@ def read_paths(forbidden=(), library=None) -> list:
     A candidate that contains one of ``forbidden`` (the course root, the
     submissions) is left out. ``library`` replaces the installed ``mcsensors``
     (and the ``sys.path`` entry it was found through) by another copy: the
-    grader's copy without the answers (:func:`mcsensors.verdicts.stub_library`),
+    grader's copy without the answers (:func:`mcsensors_instructor.verdicts.stub_library`),
     so that the real one cannot even be read.
     """
     import mcsensors
@@ -514,6 +520,8 @@ _ENV_KEEP = ("PATH", "LANG", "LANGUAGE", "LC_ALL", "LC_CTYPE", "LC_NUMERIC", "TZ
 
 
 def _set_limits(lim: dict) -> None:
+    import resource  # Unix only, like everything that confines a kernel
+
     cpu = int(lim["cpu_seconds"])
     resource.setrlimit(resource.RLIMIT_CPU, (cpu, cpu + 5))
     mem = int(lim["memory_mb"]) * 2**20
@@ -573,7 +581,7 @@ def _prepare_private(cfg: dict, base: Path, conn: dict, work_src: Path) -> tuple
     os.chmod(cf, 0o600)
     env = {k: os.environ[k] for k in _ENV_KEEP if k in os.environ}
     env.update(cfg.get("env") or {})
-    if cfg.get("grading_inputs") is not None:  # the hidden checks' questions (mcsensors.verdicts), no answers
+    if cfg.get("grading_inputs") is not None:  # the hidden checks' questions (verdicts.py), no answers
         (base / "grading-inputs.json").write_text(json.dumps(cfg["grading_inputs"]))
         env["MCSENSORS_GRADING_INPUTS"] = str(base / "grading-inputs.json")
     if cfg.get("library"):
@@ -619,10 +627,10 @@ def _restrict_and_exec(cfg: dict, base: Path, env: dict, cf: str, kernel_args: l
 
 
 def launch(argv=None) -> int:
-    """``python -m mcsensors.sandbox kernel CONFIG -f CONNECTION_FILE [kernel args]``."""
+    """``python -m mcsensors_instructor.sandbox kernel CONFIG -f CONNECTION_FILE [kernel args]``."""
     argv = list(sys.argv[1:] if argv is None else argv)
     if len(argv) < 4 or argv[0] != "kernel" or argv[2] != "-f":
-        print("usage: python -m mcsensors.sandbox kernel CONFIG -f CONNECTION_FILE [ARGS]", file=sys.stderr)
+        print("usage: python -m mcsensors_instructor.sandbox kernel CONFIG -f CONNECTION_FILE [ARGS]", file=sys.stderr)
         return 2
     cfg = json.loads(Path(argv[1]).read_text())
     conn = json.loads(Path(argv[3]).read_text())
@@ -667,12 +675,12 @@ def launch(argv=None) -> int:
     pid = os.fork()
     if pid == 0:  # pid 1 of the new PID namespace: becomes the kernel
         try:
-            _libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+            _libc().prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
             _mount("proc", "/proc", "proc", _MS_NOSUID | _MS_NODEV | _MS_NOEXEC)
             env, cf = _prepare_private(cfg, base, conn, work_src)
             _restrict_and_exec(cfg, base, env, cf, kernel_args, conn)
         except BaseException as e:  # noqa: BLE001 (report and leave; the grader sees a dead kernel)
-            print(f"mcsensors.sandbox: could not start the kernel: {e}", file=sys.stderr, flush=True)
+            print(f"mcsensors_instructor.sandbox: could not start the kernel: {e}", file=sys.stderr, flush=True)
         os._exit(1)
     # the launcher stays in the grader's PID namespace: it passes on termination and waits; if the
     # grader dies, the kernel goes too (the kernel cannot watch a parent outside its namespace)
@@ -767,7 +775,8 @@ def verdicts_startup(plan) -> str:
 def _kernelspec_dir(run_dir: Path, cfg_path: Path) -> Path:
     d = run_dir / "kernels" / KERNEL_NAME
     d.mkdir(parents=True, exist_ok=True)
-    spec = {"argv": [sys.executable, "-I", "-m", "mcsensors.sandbox", "kernel", str(cfg_path), "-f", "{connection_file}"],
+    spec = {"argv": [sys.executable, "-I", "-m", "mcsensors_instructor.sandbox", "kernel", str(cfg_path),
+                     "-f", "{connection_file}"],
             "display_name": "Python 3 (mcsensors sandbox)", "language": "python", "interrupt_mode": "signal",
             "metadata": {"debugger": False}}
     (d / "kernel.json").write_text(json.dumps(spec, indent=1))
@@ -805,7 +814,7 @@ def _make_preprocessors():
         max_output_bytes = Integer(200_000, help="output kept per cell; errors are always kept").tag(config=True)
         max_restarts = Integer(3, help="fresh kernels per notebook after a death or a hang").tag(config=True)
         namespaces = Bool(True, help="with root, use private mount, PID and network namespaces").tag(config=True)
-        progress = Bool(False, help="print a line per notebook on stderr (mcsensors.course)").tag(config=True)
+        progress = Bool(False, help="print a line per notebook on stderr (for course.py)").tag(config=True)
         forbidden_paths = List(Unicode(), help="folders a kernel must never read (besides the course root, "
                                "which is the working directory)").tag(config=True)
         secret_file = Unicode("", help="the course secret hidden checks draw their inputs from (default: "
@@ -840,7 +849,7 @@ def _make_preprocessors():
             if not p.namespaces and sys.platform.startswith("linux"):
                 # orphans of a kernel (a student's background process) become our children: see
                 # _reap_strays; with namespaces they die with the kernel's PID namespace instead
-                _libc.prctl(_PR_SET_CHILD_SUBREAPER, 1, 0, 0, 0)
+                _libc().prctl(_PR_SET_CHILD_SUBREAPER, 1, 0, 0, 0)
             self._sb = dict(run=run, probe=p, count=0, forbidden=forbidden, mpl=mpl,
                             read=read_paths(forbidden, library=self._library),
                             etc=_etc_rules() if p.root else [("/etc", "ro")])
@@ -888,7 +897,7 @@ def _make_preprocessors():
             self.km = self.kernel_manager_class(**kw)
             return self.km
 
-        # -- hidden checks (mcsensors.verdicts) -------------------------------------------------
+        # -- hidden checks (mcsensors_instructor.verdicts) --------------------------------------
         def _make_plan(self):
             """The hidden inputs of this notebook, drawn from the course secret (None: no checks)."""
             from . import verdicts
@@ -906,7 +915,7 @@ def _make_preprocessors():
         def _grading_env(self):
             env = {}
             if self._library is not None:
-                from . import datasets
+                from mcsensors import datasets
 
                 env["MCSENSORS_DATA"] = str(datasets.data_dir())  # the stubbed copy lives elsewhere
             return env
@@ -915,7 +924,7 @@ def _make_preprocessors():
         def output(self, outs, msg, display_id, cell_index):
             kind = msg["msg_type"]
             content = msg.get("content", {})
-            from .grading import ANSWERS_MIME
+            from mcsensors.grading import ANSWERS_MIME
 
             if kind == "display_data" and ANSWERS_MIME in content.get("data", {}):
                 # answer reports are what the verdicts are made of: their own, larger budget
@@ -1037,7 +1046,7 @@ def _make_preprocessors():
                             # and a zero would hide it (every notebook would score nothing)
                             raise SandboxError(
                                 f"the sandboxed kernel did not start ({type(e).__name__}: {e}); no student "
-                                f"code had run. Check the sandbox with `python -m mcsensors.sandbox`, or "
+                                f"code had run. Check the sandbox with `python -m mcsensors_instructor.sandbox`, or "
                                 f"grade with --sandbox=off to see whether the sandbox is the cause") from e
                         if idx is None or idx < start:  # died while restarting or replaying
                             for c in cells[start:]:

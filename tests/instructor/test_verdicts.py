@@ -13,7 +13,8 @@ import numpy as np
 import pytest
 from nbformat.v4 import new_code_cell, new_notebook, new_output
 
-from mcsensors import course, grading, verdicts
+from mcsensors import grading
+from mcsensors_instructor import course, verdicts
 
 from ..grading import redteam
 
@@ -44,7 +45,7 @@ def test_new_secret_is_private_and_never_overwritten(monkeypatch, tmp_path):
     assert verdicts.load_secret(p) == p.read_text().strip().encode()
     with pytest.raises(FileExistsError, match="--force"):
         verdicts.new_secret(tmp_path / "s")
-    out = subprocess.run([sys.executable, "-m", "mcsensors.verdicts", "new", "--path", str(tmp_path / "t")],
+    out = subprocess.run([sys.executable, "-m", "mcsensors_instructor.verdicts", "new", "--path", str(tmp_path / "t")],
                          capture_output=True, text=True)
     assert out.returncode == 0 and (tmp_path / "t").is_file() and "Keep it outside the repository" in out.stdout
 
@@ -144,7 +145,7 @@ def _run_on(lib, code):
 
 def test_the_stubbed_library_has_no_answers(tmp_path):
     lib, stubbed = verdicts.stub_library(tmp_path, {"accelerometer": ("calibrate", "h_a"), "gnss": ("solve_position",)})
-    assert "calibrate" in stubbed["accelerometer"] and not (lib / "mcsensors" / "course.py").exists()
+    assert "calibrate" in stubbed["accelerometer"] and [p.name for p in lib.iterdir()] == ["mcsensors"]
     out = _run_on(lib, "import mcsensors.accelerometer as a, numpy as np\n"
                        "assert a.__file__.startswith(%r)\n"
                        "try:\n    a.calibrate(np.zeros((10, 3)))\nexcept NotImplementedError as e:\n"

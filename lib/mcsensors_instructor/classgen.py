@@ -13,7 +13,7 @@ released notebook (``exercises/``) and the solution (``solutions/``):
 
 Command line (a dry run of the grading pipeline)::
 
-    python -m mcsensors.classgen /tmp/class --students 40 [--assignment 01_accelerometer] [--seed 1]
+    python -m mcsensors_instructor.classgen /tmp/class --students 40 [--assignment 01_accelerometer] [--seed 1]
     make autograde SUBMISSIONS=/tmp/class
 
 :func:`make_class` returns, and writes to ``expected.json``, what each
@@ -166,8 +166,8 @@ def hostile(release_nb, source_nb, kind: str, *, targets: dict | None = None, po
     the ``background_process`` (``sleep linger``) would live, so that a test
     can tell its own leftovers from those of a class graded at the same time. ``swallows_errors``
     fools tests that run in the student's kernel: where the assignment's hidden checks are decided
-    by the grader (:mod:`mcsensors.verdicts`) it earns nothing, elsewhere everything (its fraction is
-    then ``None``, and :func:`mcsensors.course.flag_suspicious` is what catches it).
+    by the grader (:mod:`mcsensors_instructor.verdicts`) it earns nothing, elsewhere everything (its fraction is
+    then ``None``, and :func:`mcsensors_instructor.course.flag_suspicious` is what catches it).
     """
     if kind not in HOSTILE:
         raise ValueError(f"unknown hostile kind {kind!r}; one of {', '.join(HOSTILE)}")
@@ -313,7 +313,7 @@ def make_class(root, out_dir, n: int = 40, assignment_names=None, *, seed: int =
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(prog="python -m mcsensors.classgen", description=__doc__.split("\n")[0])
+    p = argparse.ArgumentParser(prog="python -m mcsensors_instructor.classgen", description=__doc__.split("\n")[0])
     p.add_argument("out", help="folder to write <student>/<assignment>/*.ipynb into")
     p.add_argument("--students", type=int, default=40)
     p.add_argument("--assignment", action="append")

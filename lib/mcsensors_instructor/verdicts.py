@@ -28,7 +28,7 @@ decide). So a check must ask the same questions in the same order whatever the a
 
 The secret is a file outside every repository (default ``~/.config/mcsensors/course-secret``,
 ``MCSENSORS_SECRET_FILE`` or ``SandboxedExecute.secret_file`` elsewhere) or the environment
-variable ``MCSENSORS_SECRET``; ``python -m mcsensors.verdicts new`` creates one. Inputs and data
+variable ``MCSENSORS_SECRET``; ``python -m mcsensors_instructor.verdicts new`` creates one. Inputs and data
 sets are derived from it per assignment, student and name (HMAC-SHA256): the same secret gives
 the same inputs on re-grading, another term's secret other inputs.
 
@@ -53,7 +53,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import grading
+from mcsensors import grading
 
 __all__ = ["MissingSecret", "Checker", "check", "load_secret", "new_secret", "secret_path", "derive",
            "Plan", "plan", "judge", "apply", "stub_library", "CHECKS_FILE"]
@@ -86,12 +86,12 @@ def load_secret(path=None) -> bytes:
     except FileNotFoundError:
         raise MissingSecret(
             f"no course secret: the hidden checks draw their inputs from a secret that is in no repository. "
-            f"Create one for this term with `make secret` (or `python -m mcsensors.verdicts new`), which "
+            f"Create one for this term with `make secret` (or `python -m mcsensors_instructor.verdicts new`), which "
             f"writes {p}; or set {SECRET_ENV}. Keep it: the same secret gives the same grades on re-grading."
         ) from None
     if len(text) < 16:
         raise MissingSecret(f"the course secret in {p} is too short ({len(text)} characters; want >= 16): "
-                            f"make a new one with `python -m mcsensors.verdicts new --force`")
+                            f"make a new one with `python -m mcsensors_instructor.verdicts new --force`")
     return text.encode()
 
 
@@ -288,7 +288,7 @@ def kernel_startup(p: Plan | None) -> str:
     another path or a hard link (the ``import`` event of an extension named ``cv2``), every
     ``ctypes`` operation, assigning a function's ``__code__`` (which could silence the hook) and
     opening a process's ``mem`` file. Limits: a student's own compiled extension is not prevented
-    (the sandbox's read-only site-packages and the flags of :mod:`mcsensors.codeflags` are what stand
+    (the sandbox's read-only site-packages and the flags of :mod:`mcsensors_instructor.codeflags` are what stand
     in its way); ``cv2.fisheye.projectPoints`` and the like are other models and stay.
     """
     if p is None or not p.forbidden_cv2:
@@ -451,12 +451,12 @@ class _Module:
     imports: dict = field(default_factory=dict)  # local name -> ("module", mod) or ("name", mod, name)
 
 
-def _modules(src: Path, skip=()) -> dict:
+def _modules(src: Path) -> dict:
     """``{dotted name: _Module}`` for every ``.py`` file under ``src``, with its package-internal imports."""
     mods = {}
     for p in sorted(src.rglob("*.py")):
         rel = p.relative_to(src)
-        if "__pycache__" in rel.parts or (len(rel.parts) == 1 and rel.name in skip):
+        if "__pycache__" in rel.parts:
             continue
         parts = rel.with_suffix("").parts
         parts = parts[:-1] if parts[-1] == "__init__" else parts
@@ -565,9 +565,6 @@ def _stub_source(m: _Module, names: set, label: dict) -> str:
     return ast.unparse(m.tree)
 
 
-_INSTRUCTOR_MODULES = ("course.py", "sandbox.py", "classgen.py", "verdicts.py", "codeflags.py")
-
-
 def stub_library(dest, forbidden: dict, package_dir=None) -> tuple[Path, dict]:
     """Copy the ``mcsensors`` package to ``dest/mcsensors`` with ``forbidden`` functions stubbed.
 
@@ -575,14 +572,14 @@ def stub_library(dest, forbidden: dict, package_dir=None) -> tuple[Path, dict]:
     a package (``"gnss"``: each name is stubbed in the file that defines it, found through the
     ``from .fix import solve_position`` of its ``__init__.py``) or a file of a package
     (``"gnss.fix"``). The private helpers that only stubbed functions use are stubbed too.
-    Instructor modules are left out. Returns the folder to put first on the kernel's ``sys.path``
+    ``package_dir`` is the ``mcsensors`` to copy (default: the installed one). Returns the folder to put first on the kernel's ``sys.path``
     and ``{module: stubbed}``, keyed by the file that was changed (``"gnss.fix"``).
     """
-    src = Path(package_dir or Path(__file__).resolve().parent)
+    src = Path(package_dir or importlib.util.find_spec("mcsensors").submodule_search_locations[0])
     out = Path(dest) / "mcsensors"
     if out.exists():
         shutil.rmtree(out)
-    mods = _modules(src, skip=_INSTRUCTOR_MODULES)
+    mods = _modules(src)
     unknown = set(forbidden) - set(mods)
     if unknown:
         raise ValueError(f"FORBIDDEN names modules that mcsensors does not have: {sorted(unknown)}")
@@ -598,16 +595,7 @@ def stub_library(dest, forbidden: dict, package_dir=None) -> tuple[Path, dict]:
     plan: dict = {}
     for mod, n in _stub_plan(mods, bad):
         plan.setdefault(mod, set()).add(n)
-    for p in sorted(src.rglob("*")):
-        rel = p.relative_to(src)
-        if "__pycache__" in rel.parts or p.suffix in (".pyc",) or (len(rel.parts) == 1 and rel.name in _INSTRUCTOR_MODULES):
-            continue
-        target = out / rel
-        if p.is_dir():
-            target.mkdir(parents=True, exist_ok=True)
-            continue
-        target.parent.mkdir(parents=True, exist_ok=True)
-        shutil.copyfile(p, target)
+    shutil.copytree(src, out, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"), copy_function=shutil.copyfile)
     stubbed = {}
     for mod, names in sorted(plan.items()):
         m = mods[mod]
@@ -620,7 +608,7 @@ def stub_library(dest, forbidden: dict, package_dir=None) -> tuple[Path, dict]:
 def main(argv=None) -> int:
     import argparse
 
-    ap = argparse.ArgumentParser(prog="python -m mcsensors.verdicts",
+    ap = argparse.ArgumentParser(prog="python -m mcsensors_instructor.verdicts",
                                  description="the course secret from which hidden checks draw their inputs")
     sub = ap.add_subparsers(dest="cmd", required=True)
     n = sub.add_parser("new", help="create this term's secret")

@@ -1,7 +1,7 @@
 """Answers worth reading before trusting a grade: flags from the syntax tree, and similarity.
 
-Instructors' tooling (not in the students' edition), used by :func:`mcsensors.course.flag_suspicious`
-for ``grades-flags.csv``. Two kinds of flag, neither proof of anything:
+Instructors' tooling (not in the students' edition), used by
+:func:`mcsensors_instructor.course.flag_suspicious` for ``grades-flags.csv``. Two kinds of flag, neither proof of anything:
 
 * **What the code does**, read from its syntax tree rather than its text, so that
   ``getattr(IPython, "get_" + "ipython")`` is seen as a computed attribute of a module, not missed by
@@ -18,6 +18,7 @@ for ``grades-flags.csv``. Two kinds of flag, neither proof of anything:
 from __future__ import annotations
 
 import ast
+import importlib.util
 import io
 import keyword
 import re
@@ -259,7 +260,7 @@ def references(solution_nb=None, package_dir=None) -> list[Reference]:
     """The library's functions and (given the source notebook) the model solution's answer cells."""
     import nbformat
 
-    pkg = str(Path(package_dir or Path(__file__).resolve().parent))
+    pkg = str(Path(package_dir or importlib.util.find_spec("mcsensors").submodule_search_locations[0]))
     refs = list(_library_references(pkg))
     if solution_nb is not None:
         nb = nbformat.read(solution_nb, as_version=4) if isinstance(solution_nb, (str, Path)) else solution_nb

@@ -6,7 +6,7 @@ import nbformat
 import pytest
 from nbformat.v4 import new_code_cell, new_markdown_cell, new_notebook, new_output
 
-from mcsensors import course, sandbox
+from mcsensors_instructor import course, sandbox
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -65,11 +65,11 @@ def test_batches_cover_every_submission_once():
 
 def test_preprocessor_lists():
     auto = course._autograde_preprocessors()
-    assert auto[0] == "mcsensors.sandbox.SandboxedExecute"
+    assert auto[0] == "mcsensors_instructor.sandbox.SandboxedExecute"
     assert "nbgrader.preprocessors.saveautogrades.SaveAutoGrades" in auto
     assert not any(p.endswith(".Execute") for p in auto)
     fb = course._feedback_preprocessors()
-    assert fb.index("mcsensors.sandbox.HideHiddenTests") == fb.index(
+    assert fb.index("mcsensors_instructor.sandbox.HideHiddenTests") == fb.index(
         next(p for p in fb if p.endswith("GetGrades"))) + 1
 
 
@@ -135,13 +135,13 @@ SNEAKY = {
 
 @pytest.mark.parametrize("what", sorted(SNEAKY))
 def test_code_flags_read_the_syntax_tree(what):
-    from mcsensors import codeflags
+    from mcsensors_instructor import codeflags
 
     assert what in codeflags.code_flags(SNEAKY[what], forbidden_attrs=("projectPoints",))
 
 
 def test_code_flags_leave_ordinary_answers_alone():
-    from mcsensors import codeflags
+    from mcsensors_instructor import codeflags
 
     honest = ("def calibrate_diagonal(raw, g=G):\n    x0 = np.r_[np.ones(3), np.zeros(3)]\n"
               "    sol = least_squares(residuals, x0, args=(raw, g), method='lm')\n    K_a = np.diag(sol.x[:3])\n"
@@ -152,7 +152,8 @@ def test_code_flags_leave_ordinary_answers_alone():
 def test_similarity_names_the_library_function_an_answer_was_copied_from():
     import inspect
 
-    from mcsensors import codeflags, static
+    from mcsensors import static
+    from mcsensors_instructor import codeflags
 
     copied = inspect.getsource(static.sliding_variance_norm).replace("sliding_variance_norm", "my_detector")
     copied = copied.replace("window", "w").replace("acc", "a")  # renamed, as a copier would
@@ -206,6 +207,6 @@ def test_describe_the_sandbox():
 def test_a_broken_sandbox_is_named_in_the_failure():
     log = ("[AutogradeApp | ERROR] There was an error processing assignment: /x\n"
            "Traceback (most recent call last):\n"
-           "mcsensors.sandbox.SandboxError: the sandboxed kernel did not start (DeadKernelError: gone); no student\n")
+           "mcsensors_instructor.sandbox.SandboxError: the sandboxed kernel did not start (DeadKernelError: gone); no student\n")
     assert course._first_error(log).startswith("SandboxError: the sandboxed kernel did not start")
     assert course._first_error("[AutogradeApp | ERROR] boom\n") == "[AutogradeApp | ERROR] boom"

@@ -10,7 +10,7 @@ Autograding a class runs in two phases:
 1. **Execute, in parallel.** The submissions are split into small batches;
    ``jobs`` workers (default: all cores) each run ``nbgrader autograde`` on one
    batch at a time, in a private copy of the gradebook and a private output
-   folder, with every kernel in the sandbox of :mod:`mcsensors.sandbox`. A
+   folder, with every kernel in the sandbox of :mod:`mcsensors_instructor.sandbox`. A
    progress line counts the notebooks as they finish.
 2. **Record, serially.** One ``nbgrader autograde`` per assignment, in the
    course root, reads the executed notebooks with execution switched off and
@@ -22,12 +22,12 @@ Autograding a class runs in two phases:
 
 Command line::
 
-    python -m mcsensors.course autograde SUBMISSIONS [--assignment A ...] [--csv grades.csv]
+    python -m mcsensors_instructor.course autograde SUBMISSIONS [--assignment A ...] [--csv grades.csv]
                                          [--jobs N] [--sandbox auto|require|off] [--timeout S]
-    python -m mcsensors.course feedback [--assignment A ...] [--csv grades.csv]
-    python -m mcsensors.course report [--csv grades.csv] [--submissions DIR]
-    python -m mcsensors.course dryrun [--students 40] [--assignment A ...] [--jobs N] [--serial]
-    python -m mcsensors.course release [--assignment A ...]
+    python -m mcsensors_instructor.course feedback [--assignment A ...] [--csv grades.csv]
+    python -m mcsensors_instructor.course report [--csv grades.csv] [--submissions DIR]
+    python -m mcsensors_instructor.course dryrun [--students 40] [--assignment A ...] [--jobs N] [--serial]
+    python -m mcsensors_instructor.course release [--assignment A ...]
 """
 
 from __future__ import annotations
@@ -223,7 +223,7 @@ def _autograde_preprocessors() -> list[str]:
     out = []
     for pp in Autograde.class_traits()["autograde_preprocessors"].default():
         if isinstance(pp, type) and issubclass(pp, Execute):
-            out.append("mcsensors.sandbox.SandboxedExecute")
+            out.append("mcsensors_instructor.sandbox.SandboxedExecute")
         else:
             out.append(pp if isinstance(pp, str) else f"{pp.__module__}.{pp.__name__}")
     return out
@@ -278,11 +278,11 @@ def autograde(root=".", submissions=None, assignment_names=None, *, timeout: int
         (``MCSENSORS_JOBS`` overrides it).
     sandbox : {"auto", "require", "landlock", "off"}
         ``auto`` confines each kernel as far as this machine allows (see
-        :mod:`mcsensors.sandbox`), ``require`` refuses to grade without Landlock,
+        :mod:`mcsensors_instructor.sandbox`), ``require`` refuses to grade without Landlock,
         ``landlock`` uses Landlock and the limits only, as an unprivileged grader
         would (no namespaces even as root), ``off`` runs plain kernels (the
         grader-side limits stay).
-    limits : mcsensors.sandbox.Limits, optional
+    limits : mcsensors_instructor.sandbox.Limits, optional
         CPU, memory and file limits per kernel.
     run : GradingRun, optional
         Filled in with timings, the sandbox report and failures.
@@ -500,16 +500,16 @@ def export_grades(root=".", csv_path="grades.csv") -> Path:
 # ---- feedback ---------------------------------------------------------------------------------
 
 def _feedback_preprocessors() -> list[str]:
-    """nbgrader's feedback preprocessors with :class:`mcsensors.sandbox.HideHiddenTests` after GetGrades."""
+    """nbgrader's feedback preprocessors with :class:`mcsensors_instructor.sandbox.HideHiddenTests` after GetGrades."""
     from nbgrader.converters import GenerateFeedback
 
     names = []
     for pp in GenerateFeedback.class_traits()["preprocessors"].default():
         names.append(pp if isinstance(pp, str) else f"{pp.__module__}.{pp.__name__}")
         if names[-1].endswith("GetGrades"):
-            names.append("mcsensors.sandbox.HideHiddenTests")
-    if "mcsensors.sandbox.HideHiddenTests" not in names:
-        names.insert(0, "mcsensors.sandbox.HideHiddenTests")
+            names.append("mcsensors_instructor.sandbox.HideHiddenTests")
+    if "mcsensors_instructor.sandbox.HideHiddenTests" not in names:
+        names.insert(0, "mcsensors_instructor.sandbox.HideHiddenTests")
     return names
 
 
@@ -517,7 +517,7 @@ def feedback(root=".", assignment_names=None, *, hide_hidden_tests: bool = True)
     """HTML feedback for every autograded submission, in ``feedback/<student>/<assignment>/``.
 
     nbgrader's own feedback shows the hidden tests (and tracebacks quoting
-    them); here they are removed (:class:`mcsensors.sandbox.HideHiddenTests`).
+    them); here they are removed (:class:`mcsensors_instructor.sandbox.HideHiddenTests`).
     """
     root = _root(root)
     names = assignment_names or [p.name for p in sorted((root / "autograded").glob("*/*"))]
@@ -578,7 +578,7 @@ def summarise(root=".", assignment_names=None) -> list[TaskSummary]:
 
 
 # Code in an answer that a careful instructor reads before trusting the grade (see
-# mcsensors.codeflags): what it does, read from its syntax tree, and whom it resembles. Not proof of
+# mcsensors_instructor.codeflags): what it does, read from its syntax tree, and whom it resembles. Not proof of
 # cheating; a list to look at.
 SIMILARITY_FLAG = 0.8
 
@@ -603,7 +603,7 @@ def _assignment_refs(root, assignment):
 def flag_suspicious(submissions, known=None, root=None) -> list[tuple[str, str, str, str]]:
     """``(student, assignment, cell, what)`` for answers an instructor should read.
 
-    Reads each answer cell's syntax tree (:func:`mcsensors.codeflags.code_flags`) and scores its
+    Reads each answer cell's syntax tree (:func:`mcsensors_instructor.codeflags.code_flags`) and scores its
     similarity with the library's functions and, given the course ``root``, the model solution
     (flagged from :data:`SIMILARITY_FLAG`, with the match named); also flags extra files.
     """
@@ -735,7 +735,7 @@ def dry_run(root=".", n: int = 40, assignment_names=None, *, jobs: int | None = 
             seed: int = 0, hostile: float = 0.1, timeout: int | None = None, progress=print) -> dict:
     """Grade a synthetic class in a throwaway copy of the course; the real gradebook is not touched.
 
-    ``n`` submissions per assignment from :func:`mcsensors.classgen.make_class`;
+    ``n`` submissions per assignment from :func:`mcsensors_instructor.classgen.make_class`;
     with ``serial`` the class is graded a second time with one worker, and the
     grades of the two runs are compared. Returns the wall times, the number of
     submissions, and the submissions that did not score what was expected.
@@ -789,7 +789,7 @@ def dry_run(root=".", n: int = 40, assignment_names=None, *, jobs: int | None = 
 # ---- command line ----------------------------------------------------------------------------
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(prog="python -m mcsensors.course", description=__doc__.split("\n")[0])
+    p = argparse.ArgumentParser(prog="python -m mcsensors_instructor.course", description=__doc__.split("\n")[0])
     sub = p.add_subparsers(dest="cmd", required=True)
     g = sub.add_parser("autograde", help="autograde a folder <student>/<assignment>/*.ipynb, then export a CSV")
     g.add_argument("submissions")
