@@ -32,12 +32,15 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation, Slerp
 
-from . import noise
+from . import export, noise, validation
+from ._compat import keyword_only, warn_deprecated
+from .constants import G
 from .triaxial import (
     TriaxialCalibration,
     _norm_jacobian,
     check_samples,
     fit_norm,
+    infer_model,
     model_matrices,
     param_names,
 )
@@ -48,24 +51,30 @@ __all__ = [
     "simulate_static_poses", "simulate_pose_session", "simulate_rotation", "Session",
     "random_directions",
     "to_imu_tk", "from_imu_tk", "to_px4", "from_px4", "to_ardupilot", "from_ardupilot",
+    "write_imu_tk", "read_imu_tk",
 ]
 
-#: Standard gravity used by default (m/s²). The lecture uses 9.8.
-G = 9.8
+# G (9.8 m/s², the lecture's gravity) is mcsensors.constants.G, re-exported here.
+write_imu_tk = export.write_imu_tk
+read_imu_tk = export.read_imu_tk
 
 
-def h_a(params, raw, model: str = "lecture") -> np.ndarray:
+@keyword_only(2)
+def h_a(params, raw, *, model: str | None = None) -> np.ndarray:
     """The lecture's ``h_a(Θ_a, a'_m) = T_a K_a (a'_m + b'_a)``.
 
     Parameters
     ----------
-    params : array_like
+    params : array_like or TriaxialCalibration
         ``Θ_a``: ``[Δψ Δθ Δφ s_x s_y s_z b'_x b'_y b'_z]`` for ``model="lecture"``,
         ``[s_x s_y s_z b'_x b'_y b'_z]`` for ``model="diagonal"``,
-        ``[α_yz α_zy α_zx s_x s_y s_z b'_x b'_y b'_z]`` for ``model="triangular"``.
+        ``[α_yz α_zy α_zx s_x s_y s_z b'_x b'_y b'_z]`` for ``model="triangular"``;
+        or a calibration result (its ``model`` is used).
     raw : array_like, shape (N, 3) or (3,)
         Raw readings ``a'_m``.
-    model : {"lecture", "triangular", "diagonal"}
+    model : {"lecture", "triangular", "diagonal"}, optional
+        Default: inferred from ``len(params)``, 6 ``"diagonal"`` and 9 ``"lecture"``
+        (so ``h_a(cal.params, raw)`` works for the default diagonal fit).
 
     Returns
     -------
@@ -74,10 +83,11 @@ def h_a(params, raw, model: str = "lecture") -> np.ndarray:
 
     Examples
     --------
-    >>> h_a([1.0, 1.0, 2.0, 0.0, 0.0, 0.5], [0.0, 0.0, -5.4], model="diagonal")
+    >>> h_a([1.0, 1.0, 2.0, 0.0, 0.0, 0.5], [0.0, 0.0, -5.4])
     array([ 0. ,  0. , -9.8])
     """
-    T, K, b = model_matrices(params, model)
+    params, model = infer_model(params, model)
+    T, K, b = model_matrices(params, model=model)
     x = np.asarray(raw, dtype=float)
     single = x.ndim == 1
     x = check_samples(np.atleast_2d(x), "raw")
@@ -85,8 +95,9 @@ def h_a(params, raw, model: str = "lecture") -> np.ndarray:
     return out[0] if single else out
 
 
-def calibrate(samples, g: float = G, model: str = "diagonal", x0=None, *,
-              saturation: float | None = None) -> TriaxialCalibration:
+@keyword_only(1)
+def calibrate(samples, *, g: float = G, model: str = "diagonal", x0=None,
+              saturation: float | None = None, target_norm: float | None = None) -> TriaxialCalibration:
     """Calibrate an accelerometer from static readings in many orientations.
 
     Levenberg–Marquardt on ``Σ_k (‖h_a(Θ_a, a'_{m,k})‖ − g)²`` with an analytic
@@ -102,9 +113,10 @@ def calibrate(samples, g: float = G, model: str = "diagonal", x0=None, *,
         or per-pose means, from at least six well-spread orientations.
     g : float, default 9.8
         Magnitude of local gravity in the unit the calibrated output should have
-        (use 1 to calibrate "in g").
+        (use 1 to calibrate "in g"): the norm the fit targets.
     model : {"diagonal", "triangular", "lecture"}, default "diagonal"
-        ``"diagonal"``: ``T_a = I``, 6 parameters ``s_x s_y s_z b'_x b'_y b'_z``.
+        ``"diagonal"`` (the default: the six parameters that the lecture's norm
+        cost determines without extra assumptions): ``T_a = I``, ``s_x s_y s_z b'_x b'_y b'_z``.
         ``"triangular"``: Tedaldi's observable 9-parameter form (upper
         triangular ``T_a``, body frame = sensor frame).
         ``"lecture"``: the slides' 9 parameters. Its angles ``Δψ Δθ Δφ`` are not
@@ -116,6 +128,8 @@ def calibrate(samples, g: float = G, model: str = "diagonal", x0=None, *,
     saturation : float, optional
         Full-scale value of the raw reading; samples at or beyond it on any axis
         are refused (a clipped sample lies about its norm).
+    target_norm : float, optional
+        The name every other calibration uses for ``g``; give one of the two.
 
     Returns
     -------
@@ -141,6 +155,10 @@ def calibrate(samples, g: float = G, model: str = "diagonal", x0=None, *,
     >>> cal.cost_after < cal.cost_before
     True
     """
+    if target_norm is not None:
+        if g != G:
+            raise TypeError("calibrate() got both g= and target_norm=, which mean the same: pass one")
+        g = target_norm
     if saturation is not None:
         x = check_samples(samples, "accelerometer samples")
         clipped = np.abs(x) >= saturation
@@ -154,7 +172,8 @@ def calibrate(samples, g: float = G, model: str = "diagonal", x0=None, *,
     return fit_norm(samples, g, model=model, x0=x0, what="accelerometer samples")
 
 
-def cramer_rao_bound(directions, noise_std: float, params=None, model: str = "diagonal",
+@keyword_only(2)
+def cramer_rao_bound(directions, noise_std: float, *, params=None, model: str = "diagonal",
                      g: float = G, samples_per_pose: int = 1) -> np.ndarray:
     """Lower bound on the covariance of ``Θ_a`` estimated from static poses.
 
@@ -196,7 +215,7 @@ def cramer_rao_bound(directions, noise_std: float, params=None, model: str = "di
         params = np.r_[np.zeros(len(names) - 6), np.ones(3), np.zeros(3)]
     u = check_samples(directions, "directions")
     u = u / np.linalg.norm(u, axis=1, keepdims=True)
-    T, K, b = model_matrices(params, model)
+    T, K, b = model_matrices(params, model=model)
     raw = g * u @ np.linalg.inv(T @ K).T - b
     J = _norm_jacobian(np.asarray(params, float), raw, model, g)
     grad_x = (u @ (T @ K))  # ∂‖h‖/∂x' = (T K)ᵀ h/‖h‖, as rows
@@ -211,7 +230,8 @@ def cramer_rao_bound(directions, noise_std: float, params=None, model: str = "di
 
 # ---- measurement model ----------------------------------------------------------------------
 
-def specific_force(R, a_earth=None, g: float = G) -> np.ndarray:
+@keyword_only(1)
+def specific_force(R, *, a_earth=None, g: float = G) -> np.ndarray:
     """Specific force in the body frame, ``ᵇf = Rᵀ (ᵉa − g e₃)`` (NED, ``e₃`` points down).
 
     Parameters
@@ -220,6 +240,8 @@ def specific_force(R, a_earth=None, g: float = G) -> np.ndarray:
         Body-to-earth rotations.
     a_earth : array_like, shape (3,) or (N, 3), optional
         Acceleration of the body in the earth frame (default: at rest).
+    g : float, default 9.8
+        Local gravity (m/s²).
 
     Examples
     --------
@@ -298,19 +320,28 @@ def measure(f, dt: float, *, noise_density: float = 1.5e-3, bias_density: float 
 
 
 def _inverse_model(a_m, params, model):
-    T, K, b = model_matrices(params, model)
+    T, K, b = model_matrices(params, model=model)
     return a_m @ np.linalg.inv(T @ K).T - b
 
 
-def random_directions(n: int, rng: np.random.Generator) -> np.ndarray:
-    """``n`` unit vectors drawn uniformly on the sphere, shape ``(n, 3)``."""
-    v = rng.standard_normal((n, 3))
+@keyword_only(1)
+def random_directions(n: int, *, rng: np.random.Generator) -> np.ndarray:
+    """``n`` unit vectors drawn uniformly on the sphere, shape ``(n, 3)``.
+
+    Examples
+    --------
+    >>> u = random_directions(4, rng=np.random.default_rng(0))
+    >>> u.shape, np.allclose(np.linalg.norm(u, axis=1), 1.0)
+    ((4, 3), True)
+    """
+    v = validation.generator(rng).standard_normal((n, 3))
     return v / np.linalg.norm(v, axis=1, keepdims=True)
 
 
-def simulate_static_poses(params, n_poses: int = 12, samples_per_pose: int = 100,
+@keyword_only(1)
+def simulate_static_poses(params, *, n_poses: int = 12, samples_per_pose: int = 100,
                           noise_std: float = 0.02, g: float = G, model: str = "diagonal",
-                          *, rng: np.random.Generator, directions=None) -> np.ndarray:
+                          rng: np.random.Generator, directions=None) -> np.ndarray:
     """Raw readings of a still accelerometer held in several orientations.
 
     Ground truth for the calibration: in each pose the true specific force has
@@ -346,13 +377,11 @@ def simulate_static_poses(params, n_poses: int = 12, samples_per_pose: int = 100
     ((12, 3), True)
     """
     param_names(model)
-    if not isinstance(rng, np.random.Generator):
-        raise ValueError("rng must be a numpy.random.Generator, e.g. np.random.default_rng(0)")
+    validation.generator(rng)
     if n_poses < 1 or samples_per_pose < 1:
         raise ValueError("n_poses and samples_per_pose must be at least 1")
-    T, K, b = model_matrices(params, model)
     if directions is None:
-        u = random_directions(n_poses, rng)
+        u = random_directions(n_poses, rng=rng)
     else:
         u = check_samples(directions, "directions")
         if len(u) != n_poses:
@@ -386,7 +415,8 @@ def _body_rates(rotations: Rotation, dt: float) -> np.ndarray:
     return np.vstack([w, w[-1:]])
 
 
-def simulate_pose_session(params, n_poses: int = 20, *, model: str = "diagonal", rate: float = 100.0,
+@keyword_only(1)
+def simulate_pose_session(params, *, n_poses: int = 20, model: str = "diagonal", rate: float = 100.0,
                           t_init: float = 50.0, t_still: float = 4.0, t_move: float = 2.0,
                           noise_std: float = 0.02, g: float = G, rng: np.random.Generator) -> Session:
     """A Tedaldi-style session: still for ``t_init``, then poses joined by smooth rotations.
@@ -401,8 +431,7 @@ def simulate_pose_session(params, n_poses: int = 20, *, model: str = "diagonal",
     >>> s.acc_raw.shape == (len(s.t), 3), bool(s.static[:100].all())
     (True, True)
     """
-    if not isinstance(rng, np.random.Generator):
-        raise ValueError("rng must be a numpy.random.Generator, e.g. np.random.default_rng(0)")
+    validation.generator(rng)
     param_names(model)
     dt = 1.0 / rate
     poses = Rotation.random(n_poses + 1, rng=rng)
@@ -428,7 +457,8 @@ def simulate_pose_session(params, n_poses: int = 20, *, model: str = "diagonal",
     return Session(t=t, acc_raw=raw, gyro=gyro, R=R, static=still)
 
 
-def simulate_rotation(params, duration: float = 60.0, rate_dps: float = 10.0, *, model: str = "diagonal",
+@keyword_only(1)
+def simulate_rotation(params, *, duration: float = 60.0, rate_dps: float = 10.0, model: str = "diagonal",
                       rate: float = 100.0, noise_std: float = 0.02, g: float = G,
                       rng: np.random.Generator) -> Session:
     """A slowly rotating session: constant body rate ``rate_dps`` (°/s) about a tumbling axis.
@@ -437,8 +467,7 @@ def simulate_rotation(params, duration: float = 60.0, rate_dps: float = 10.0, *,
     readings include the centripetal-free specific force only (the sensor sits
     at the centre of rotation).
     """
-    if not isinstance(rng, np.random.Generator):
-        raise ValueError("rng must be a numpy.random.Generator, e.g. np.random.default_rng(0)")
+    validation.generator(rng)
     dt = 1.0 / rate
     n = int(round(duration * rate))
     t = np.arange(n) * dt
@@ -459,17 +488,34 @@ def simulate_rotation(params, duration: float = 60.0, rate_dps: float = 10.0, *,
 
 # ---- conversions to other conventions -------------------------------------------------------
 
+#: imu_tk's ``CalibratedTriad`` parameters, in the order of its constructor.
+IMU_TK_KEYS = ("mis_yz", "mis_zy", "mis_zx", "mis_xz", "mis_xy", "mis_yx", "scale", "bias")
+
+
 def to_imu_tk(cal: TriaxialCalibration) -> dict:
-    """imu_tk's form ``x = T K (x' − b)``: the same ``T`` and ``K``, and ``b = −b'``.
+    """imu_tk's ``CalibratedTriad`` parameters of ``cal``: the six ``mis_*``, ``scale`` and ``bias``.
+
+    imu_tk corrects as ``x = T K (x' − b)`` with
+    ``T = [[1, −mis_yz, mis_zy], [mis_xz, 1, −mis_zx], [−mis_xy, mis_yx, 1]]``,
+    ``K = diag(scale)`` and ``b = bias``; so ``bias = −b'`` and ``T``, ``K`` are the
+    lecture's. The triangular model has ``mis_xz = mis_xy = mis_yx = 0`` (imu_tk's
+    body frame), the diagonal one all six zero. The keys are those of
+    :func:`mcsensors.gyroscope.to_imu_tk`, so :func:`mcsensors.export.write_imu_tk`
+    saves either.
 
     Examples
     --------
     >>> cal = calibrate(simulate_static_poses([1.01, 0.99, 1.0, 0.2, 0, 0], rng=np.random.default_rng(0)))
     >>> d = to_imu_tk(cal)
+    >>> sorted(d) == sorted(IMU_TK_KEYS), round(float(d["bias"][0]), 2)
+    (True, -0.2)
     >>> np.allclose(from_imu_tk(**d).apply([[1.0, 2.0, 3.0]]), cal.apply([[1.0, 2.0, 3.0]]))
     True
     """
-    return {"T": cal.T.copy(), "K": cal.K.copy(), "b": -cal.b, "target_norm": cal.target_norm}
+    T = cal.T
+    return {"mis_yz": float(-T[0, 1]), "mis_zy": float(T[0, 2]), "mis_zx": float(-T[1, 2]),
+            "mis_xz": float(T[1, 0]), "mis_xy": float(-T[2, 0]), "mis_yx": float(T[2, 1]),
+            "scale": np.diag(cal.K).copy(), "bias": -np.asarray(cal.b, float)}
 
 
 def _from_matrices(T, K, b_lecture, target_norm, model):
@@ -492,87 +538,123 @@ def _from_matrices(T, K, b_lecture, target_norm, model):
     else:
         angles = [T[0, 1], -T[0, 2], T[1, 2]]
     params = np.r_[angles, np.diag(K), np.asarray(b_lecture, float)]
-    names = param_names(model)
-    T2, K2, b2 = model_matrices(params, model)
-    n = len(names)
-    return TriaxialCalibration(model=model, params=params, param_names=names, T=T2, K=K2, b=b2,
-                               target_norm=float(target_norm), residuals=np.zeros(0),
-                               cost_before=np.nan, cost_after=np.nan, std=np.full(n, np.inf),
-                               covariance=np.full((n, n), np.nan), singular_values=np.full(n, np.nan),
-                               rank=n)
+    return TriaxialCalibration(model=model, params=params, target_norm=float(target_norm))
 
 
-def from_imu_tk(T, K, b, target_norm: float = G, model: str | None = None) -> TriaxialCalibration:
-    """Build a calibration from imu_tk's ``T K (x' − b)`` parameters (inverse of :func:`to_imu_tk`)."""
-    return _from_matrices(T, K, -np.asarray(b, float), target_norm, model)
+def _imu_tk_matrix(mis_yz, mis_zy, mis_zx, mis_xz, mis_xy, mis_yx):
+    return np.array([[1.0, -mis_yz, mis_zy], [mis_xz, 1.0, -mis_zx], [-mis_xy, mis_yx, 1.0]])
 
 
-_PX4 = "CAL_ACC{i}_{ax}{what}"
-_AP_OFF = {0: "INS_ACCOFFS_{ax}", 1: "INS_ACC2OFFS_{ax}", 2: "INS_ACC3OFFS_{ax}"}
-_AP_SCL = {0: "INS_ACCSCAL_{ax}", 1: "INS_ACC2SCAL_{ax}", 2: "INS_ACC3SCAL_{ax}"}
+def from_imu_tk(*args, target_norm: float = G, model: str | None = None, **imu_tk) -> TriaxialCalibration:
+    """Build a calibration from imu_tk's ``CalibratedTriad`` parameters (inverse of :func:`to_imu_tk`).
+
+    Call it as ``from_imu_tk(**to_imu_tk(cal))``: keywords ``mis_yz, mis_zy, mis_zx,
+    mis_xz, mis_xy, mis_yx`` (rad), ``scale`` (3,) and ``bias`` (3,), imu_tk's
+    ``b = −b'``. ``model`` defaults to ``"diagonal"`` when all ``mis_*`` are zero, else
+    ``"triangular"`` (which needs ``mis_xz = mis_xy = mis_yx = 0``).
+
+    The old form ``from_imu_tk(T, K, b)`` (matrices, imu_tk's ``b``) still works,
+    with a ``DeprecationWarning``.
+
+    Examples
+    --------
+    >>> cal = from_imu_tk(mis_yz=0.0, mis_zy=0.0, mis_zx=0.0, mis_xz=0.0, mis_xy=0.0, mis_yx=0.0,
+    ...                   scale=[1.01, 1.0, 0.99], bias=[-0.1, 0.2, -0.3])
+    >>> cal.model, cal.b.tolist()
+    ('diagonal', [0.1, -0.2, 0.3])
+    """
+    if args or set(imu_tk) & {"T", "K", "b"}:
+        # The old signature from_imu_tk(T, K, b, target_norm=G, model=None), positionally or by name.
+        old = dict(zip(("T", "K", "b", "target_norm", "model"), args))
+        if len(args) > 5 or set(old) & set(imu_tk):
+            raise TypeError("from_imu_tk() takes imu_tk's keywords (mis_yz, ..., scale, bias), "
+                            "or the deprecated (T, K, b)")
+        old.update(imu_tk)
+        if set(old) - {"T", "K", "b", "target_norm", "model"} or not {"T", "K", "b"} <= set(old):
+            raise TypeError("from_imu_tk(T, K, b) needs all three of T, K and b")
+        warn_deprecated("from_imu_tk(T, K, b)", "from_imu_tk(**to_imu_tk(cal)) with imu_tk's keys "
+                        "mis_yz, mis_zy, mis_zx, mis_xz, mis_xy, mis_yx, scale, bias")
+        return _from_matrices(old["T"], old["K"], -np.asarray(old["b"], float),
+                              old.get("target_norm", target_norm), old.get("model", model))
+    missing = [k for k in IMU_TK_KEYS if k not in imu_tk]
+    extra = sorted(set(imu_tk) - set(IMU_TK_KEYS))
+    if missing or extra:
+        raise TypeError(f"from_imu_tk() needs imu_tk's keys {', '.join(IMU_TK_KEYS)}"
+                        + (f"; missing {', '.join(missing)}" if missing else "")
+                        + (f"; unknown {', '.join(extra)}" if extra else ""))
+    T = _imu_tk_matrix(*(float(imu_tk[k]) for k in IMU_TK_KEYS[:6]))
+    K = np.diag(np.broadcast_to(np.asarray(imu_tk["scale"], float), (3,)))
+    bias = np.broadcast_to(np.asarray(imu_tk["bias"], float), (3,))
+    return _from_matrices(T, K, -bias, target_norm, model)
 
 
-def _offsets_scales(cal, who):
-    if not np.allclose(cal.T, np.eye(3), atol=1e-12):
-        raise ValueError(f"{who} stores offsets and scales only, but this calibration has misalignment "
-                         "(T ≠ I): calibrate with model='diagonal' for it")
-    # Both flight stacks correct as (raw − offset) · scale; the lecture has K (raw + b').
-    return -cal.b, np.diag(cal.K)
-
-
-def to_px4(cal: TriaxialCalibration, instance: int = 0) -> dict:
+@keyword_only(1)
+def to_px4(cal: TriaxialCalibration, *, instance: int = 0) -> dict:
     """PX4 parameters ``CAL_ACCn_{X,Y,Z}OFF`` (m/s²) and ``CAL_ACCn_{X,Y,Z}SCALE``.
 
     PX4 corrects a reading as ``(raw − offset) ⊙ scale``, so ``offset = −b'_a`` and
-    ``scale = s``. The raw readings must have been in m/s².
+    ``scale = s``. The raw readings must have been in m/s². Names from
+    :func:`mcsensors.export.px4_names` (instances 0 … 3).
 
     Examples
     --------
-    >>> cal = from_imu_tk(np.eye(3), np.diag([1.01, 1.0, 0.99]), [0.1, -0.2, 0.3])
+    >>> cal = from_px4({"CAL_ACC0_XOFF": 0.1, "CAL_ACC0_YOFF": -0.2, "CAL_ACC0_ZOFF": 0.3,
+    ...                 "CAL_ACC0_XSCALE": 1.01, "CAL_ACC0_YSCALE": 1.0, "CAL_ACC0_ZSCALE": 0.99})
     >>> p = to_px4(cal); p["CAL_ACC0_XOFF"], p["CAL_ACC0_ZSCALE"]
     (0.1, 0.99)
     """
-    off, scl = _offsets_scales(cal, "PX4")
+    names = export.px4_names("accel", instance)
+    off, scl = export.offsets_scales(cal.T, cal.K, cal.b, "PX4")
+    return _interleave(names["OFF"], off, names["SCALE"], scl)
+
+
+def _interleave(off_names, off, scl_names, scl):
     out = {}
-    for ax, o, s in zip("XYZ", off, scl):
-        out[_PX4.format(i=instance, ax=ax, what="OFF")] = float(o)
-        out[_PX4.format(i=instance, ax=ax, what="SCALE")] = float(s)
+    for n_off, o, n_scl, s_ in zip(off_names, off, scl_names, scl):
+        out[n_off] = float(o)
+        out[n_scl] = float(s_)
     return out
 
 
-def from_px4(params: dict, instance: int = 0, target_norm: float = G) -> TriaxialCalibration:
-    """Inverse of :func:`to_px4`."""
+def _from_offsets_scales(params, off_names, scl_names, who, target_norm):
     try:
-        off = [params[_PX4.format(i=instance, ax=ax, what="OFF")] for ax in "XYZ"]
-        scl = [params[_PX4.format(i=instance, ax=ax, what="SCALE")] for ax in "XYZ"]
+        off = [params[n] for n in off_names]
+        scl = [params[n] for n in scl_names]
     except KeyError as e:
-        raise ValueError(f"PX4 parameter {e.args[0]} is missing") from None
+        raise ValueError(f"{who} parameter {e.args[0]} is missing") from None
     return _from_matrices(np.eye(3), np.diag(scl), -np.asarray(off, float), target_norm, "diagonal")
 
 
-def to_ardupilot(cal: TriaxialCalibration, instance: int = 0) -> dict:
+@keyword_only(1)
+def from_px4(params: dict, *, instance: int = 0, target_norm: float = G) -> TriaxialCalibration:
+    """Inverse of :func:`to_px4`."""
+    names = export.px4_names("accel", instance)
+    return _from_offsets_scales(params, names["OFF"], names["SCALE"], "PX4", target_norm)
+
+
+@keyword_only(1)
+def to_ardupilot(cal: TriaxialCalibration, *, instance: int = 0) -> dict:
     """ArduPilot parameters ``INS_ACCOFFS_*`` (m/s²) and ``INS_ACCSCAL_*`` (``INS_ACC2…`` for IMU 2).
 
     ArduPilot corrects a reading as ``(raw − offset) · scale`` in the sensor
-    frame, so ``offset = −b'_a`` and ``scale = s``.
+    frame, so ``offset = −b'_a`` and ``scale = s``. Names from
+    :func:`mcsensors.export.ardupilot_names` (instances 0, 1, 2).
 
     Examples
     --------
-    >>> cal = from_imu_tk(np.eye(3), np.diag([1.01, 1.0, 0.99]), [0.1, -0.2, 0.3])
+    >>> cal = from_ardupilot({"INS_ACC2OFFS_X": 0.1, "INS_ACC2OFFS_Y": -0.2, "INS_ACC2OFFS_Z": 0.3,
+    ...                       "INS_ACC2SCAL_X": 1.01, "INS_ACC2SCAL_Y": 1.0, "INS_ACC2SCAL_Z": 0.99},
+    ...                      instance=1)
     >>> to_ardupilot(cal, instance=1)["INS_ACC2OFFS_Y"]
     -0.2
     """
-    if instance not in _AP_OFF:
-        raise ValueError("ArduPilot has accelerometer instances 0, 1 and 2")
-    off, scl = _offsets_scales(cal, "ArduPilot")
-    out = {}
-    for ax, o, s in zip("XYZ", off, scl):
-        out[_AP_OFF[instance].format(ax=ax)] = float(o)
-        out[_AP_SCL[instance].format(ax=ax)] = float(s)
-    return out
+    names = export.ardupilot_names("accel", instance)
+    off, scl = export.offsets_scales(cal.T, cal.K, cal.b, "ArduPilot")
+    return _interleave(names["OFFS"], off, names["SCAL"], scl)
 
 
-def from_ardupilot(params: dict, instance: int = 0, target_norm: float = G) -> TriaxialCalibration:
+@keyword_only(1)
+def from_ardupilot(params: dict, *, instance: int = 0, target_norm: float = G) -> TriaxialCalibration:
     """The lecture's ``K_a``, ``b'_a`` from ArduPilot's ``INS_ACC*OFFS`` / ``INS_ACC*SCAL`` (inverse of :func:`to_ardupilot`).
 
     ``b'_a = −OFFS``, ``K_a = diag(SCAL)``, ``T_a = I``. ArduPilot (3.3 on) applies them in the
@@ -586,11 +668,5 @@ def from_ardupilot(params: dict, instance: int = 0, target_norm: float = G) -> T
     >>> cal.b.round(3).tolist(), np.diag(cal.K).round(4).tolist()
     ([-0.06, 0.136, -1.278], [1.0114, 1.0061, 1.0051])
     """
-    if instance not in _AP_OFF:
-        raise ValueError("ArduPilot has accelerometer instances 0, 1 and 2")
-    try:
-        off = [params[_AP_OFF[instance].format(ax=ax)] for ax in "XYZ"]
-        scl = [params[_AP_SCL[instance].format(ax=ax)] for ax in "XYZ"]
-    except KeyError as e:
-        raise ValueError(f"ArduPilot parameter {e.args[0]} is missing") from None
-    return _from_matrices(np.eye(3), np.diag(scl), -np.asarray(off, float), target_norm, "diagonal")
+    names = export.ardupilot_names("accel", instance)
+    return _from_offsets_scales(params, names["OFFS"], names["SCAL"], "ArduPilot", target_norm)

@@ -10,6 +10,9 @@ Both flight stacks correct an accelerometer as ``(raw − offset) ⊙ scale``; t
 lecture has ``K (raw + b')``, so ``offset = −b'`` (:func:`offsets_scales`).
 ArduPilot's compass adds its offset, ``M (raw + COMPASS_OFS)``.
 
+imu_tk saves a calibrated triad (``CalibratedTriad_::save``) as a text file:
+:func:`write_imu_tk` and :func:`read_imu_tk` write and read that layout.
+
 Examples
 --------
 >>> px4_names("accel", 1)["OFF"]
@@ -22,7 +25,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["SENSORS", "px4_names", "ardupilot_names", "offsets_scales"]
+__all__ = ["SENSORS", "px4_names", "ardupilot_names", "offsets_scales", "write_imu_tk", "read_imu_tk"]
 
 #: Sensor kinds of the exporters.
 SENSORS = ("accel", "gyro", "mag")
@@ -110,3 +113,102 @@ def offsets_scales(T, K, b, who: str):
         raise ValueError(f"{who} stores offsets and scales only, but this calibration has misalignment "
                          "(T ≠ I): calibrate with model='diagonal' for it")
     return -np.asarray(b, dtype=float), np.diag(K)
+
+
+# ---- imu_tk files ------------------------------------------------------------------------
+
+_IMU_TK_KINDS = ("acc", "gyro")
+
+
+def _imu_tk_dict(cal) -> dict:
+    """imu_tk's ``CalibratedTriad`` keys of a calibration (or of such a dict, as given)."""
+    if isinstance(cal, dict):
+        return cal
+    from .triaxial import TriaxialCalibration   # deferred: the sensor modules import this one
+    if isinstance(cal, TriaxialCalibration):
+        from .accelerometer import to_imu_tk
+    else:
+        from .gyroscope import to_imu_tk
+    return to_imu_tk(cal)
+
+
+def write_imu_tk(cal, path) -> None:
+    """Save a calibration as imu_tk does (``CalibratedTriad_::save``), for imu_tk to load.
+
+    The file holds the misalignment matrix ``T`` (3 rows), a blank line, the scale
+    matrix ``K = diag(scale)``, a blank line, and the bias ``b`` (imu_tk's, ``= −b'``)
+    as 3 rows; numbers whitespace-separated. imu_tk corrects ``T K (raw − b)``.
+
+    Parameters
+    ----------
+    cal : TriaxialCalibration, GyroCalibration or dict
+        An accelerometer or gyroscope calibration, or the dict of their ``to_imu_tk``
+        (keys ``mis_yz … mis_yx``, ``scale``, ``bias``).
+    path : str or Path
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from mcsensors import accelerometer
+    >>> cal = accelerometer.from_imu_tk(mis_yz=0.01, mis_zy=-0.02, mis_zx=0.005, mis_xz=0.0, mis_xy=0.0,
+    ...                                 mis_yx=0.0, scale=[1.01, 1.0, 0.99], bias=[0.1, -0.2, 0.3])
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "test_imu_acc.calib"
+    >>> write_imu_tk(cal, path)
+    >>> back = read_imu_tk(path, kind="acc")
+    >>> back.model, np.allclose(back.params, cal.params)
+    ('triangular', True)
+    """
+    d = _imu_tk_dict(cal)
+    T = np.array([[1.0, -d["mis_yz"], d["mis_zy"]],
+                  [d["mis_xz"], 1.0, -d["mis_zx"]],
+                  [-d["mis_xy"], d["mis_yx"], 1.0]])
+    K = np.diag(np.broadcast_to(np.asarray(d["scale"], float), (3,)))
+    b = np.broadcast_to(np.asarray(d["bias"], float), (3,))
+    # Eigen's stream layout (rows of right-aligned columns), at full precision so a round trip is exact.
+    rows = lambda m: "\n".join(" ".join(f"{v:24.17g}" for v in row) for row in m)  # noqa: E731
+    text = rows(T) + "\n\n" + rows(K) + "\n\n" + rows(b[:, None]) + "\n\n"
+    with open(path, "w") as f:
+        f.write(text)
+
+
+def read_imu_tk(path, *, kind: str = "acc", **options):
+    """Load a calibration that imu_tk saved (``CalibratedTriad_::load``).
+
+    Reads 21 numbers in row-major order, as imu_tk does: ``T`` (9), ``K`` (9), ``b`` (3).
+
+    Parameters
+    ----------
+    path : str or Path
+    kind : {"acc", "gyro"}
+        Which calibration to build: an accelerometer
+        :class:`~mcsensors.triaxial.TriaxialCalibration` (``options`` go to
+        :func:`mcsensors.accelerometer.from_imu_tk`, e.g. ``target_norm``) or a
+        :class:`~mcsensors.gyroscope.GyroCalibration`.
+
+    Raises
+    ------
+    ValueError
+        If the file does not hold 21 numbers, or ``T`` has no unit diagonal or ``K`` is not diagonal.
+    """
+    from . import validation
+
+    validation.choice(kind, _IMU_TK_KINDS, "kind")
+    p = validation.file(path, "an imu_tk calibration file")
+    try:
+        v = np.array(p.read_text().split(), dtype=float)
+    except ValueError:
+        raise ValueError(f"{p} is not an imu_tk calibration file: it holds something other than numbers") from None
+    if v.size != 21:
+        raise ValueError(f"{p} holds {v.size} numbers, but an imu_tk calibration has 21 "
+                         "(the 3×3 misalignment, the 3×3 scale matrix and the 3 biases)")
+    T, K, b = v[:9].reshape(3, 3), v[9:18].reshape(3, 3), v[18:]
+    if not np.allclose(np.diag(T), 1.0) or not np.allclose(K, np.diag(np.diag(K))):
+        raise ValueError(f"{p}: the misalignment matrix must have a unit diagonal and the scale matrix "
+                         "must be diagonal, as imu_tk writes them")
+    d = {"mis_yz": -T[0, 1], "mis_zy": T[0, 2], "mis_zx": -T[1, 2],
+         "mis_xz": T[1, 0], "mis_xy": -T[2, 0], "mis_yx": T[2, 1], "scale": np.diag(K).copy(), "bias": b}
+    if kind == "acc":
+        from .accelerometer import from_imu_tk
+    else:
+        from .gyroscope import from_imu_tk
+    return from_imu_tk(**d, **options)

@@ -32,9 +32,11 @@ import warnings
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import least_squares
 
-from .optimize import levenberg_marquardt
+from . import validation
+from ._compat import deprecated_alias, keyword_only, warn_deprecated
+from .optimize import solve
+from .results import FitResult, free_covariance, normalised_singular_values, parameter_table
 
 __all__ = [
     "MODELS",
@@ -46,6 +48,7 @@ __all__ = [
     "distinct_orientations",
     "fit_norm",
     "free_covariance",
+    "infer_model",
     "misalignment_matrix",
     "model_matrices",
     "param_names",
@@ -84,12 +87,39 @@ class UnobservableWarning(UserWarning):
 
 def param_names(model: str) -> tuple[str, ...]:
     """Names of the parameters of ``model`` (``"lecture"``, ``"triangular"`` or ``"diagonal"``)."""
-    try:
-        return PARAM_NAMES[model]
-    except KeyError:
-        raise ValueError(
-            f"unknown model {model!r}: choose one of {', '.join(map(repr, MODELS))}"
-        ) from None
+    return PARAM_NAMES[validation.choice(model, MODELS, "model")]
+
+
+#: The model a bare parameter vector belongs to, by its length (``h_a(cal.params, raw)``).
+#: 9 is the lecture's (the slides' Θ_a, and the default before models were inferred).
+_MODEL_OF_SIZE = {6: "diagonal", 9: "lecture"}
+
+
+def infer_model(params, model: str | None = None):
+    """``(params, model)``: ``model`` if given, else that of a calibration result, else by ``len(params)``.
+
+    6 parameters are ``"diagonal"``, 9 the lecture's ``"lecture"`` (the slides' ``Θ_a``;
+    pass ``model="triangular"`` for Tedaldi's form). A calibration result (anything
+    with ``.params`` and ``.model``) gives its own.
+
+    Examples
+    --------
+    >>> infer_model([1.0, 1.0, 1.0, 0.0, 0.0, 0.0])[1]
+    'diagonal'
+    >>> infer_model(np.zeros(9), model="triangular")[1]
+    'triangular'
+    """
+    if hasattr(params, "params") and hasattr(params, "model"):
+        model = params.model if model is None else model
+        params = params.params
+    if model is None:
+        n = np.shape(params)[0] if np.ndim(params) == 1 else None
+        if n not in _MODEL_OF_SIZE:
+            raise ValueError(
+                f"cannot tell the model from {np.shape(params)} parameters: pass model= "
+                f"({', '.join(f'{k} for {v!r}' for v, k in _MODEL_OF_SIZE.items())}, or 'triangular')")
+        model = _MODEL_OF_SIZE[n]
+    return params, model
 
 
 def misalignment_matrix(dpsi: float, dtheta: float, dphi: float) -> np.ndarray:
@@ -107,14 +137,28 @@ def misalignment_matrix(dpsi: float, dtheta: float, dphi: float) -> np.ndarray:
     )
 
 
-def model_matrices(params, model: str = "lecture"):
+def _matrices(p, model):
+    """``(T, K, b')`` of ``Θ`` for a known model, unchecked (the fits call it every iteration)."""
+    p = np.asarray(p, dtype=float)
+    if model in _DT:
+        T = np.eye(3) + np.tensordot(p[:3], _DT[model], axes=1)
+        p = p[3:]
+    else:
+        T = np.eye(3)
+    return T, np.diag(p[:3]), p[3:6].copy()
+
+
+@keyword_only(1)
+def model_matrices(params, *, model: str | None = None):
     """Split ``Θ`` into ``(T, K, b')`` for ``model``.
 
     Parameters
     ----------
-    params : array_like
-        ``Θ`` in the order of :data:`PARAM_NAMES` ``[model]``.
-    model : {"lecture", "triangular", "diagonal"}
+    params : array_like or TriaxialCalibration
+        ``Θ`` in the order of :data:`PARAM_NAMES` ``[model]``, or a calibration result.
+    model : {"lecture", "triangular", "diagonal"}, optional
+        Default: that of a calibration result, else inferred from ``len(params)``
+        (6 ``"diagonal"``, 9 ``"lecture"``, see :func:`infer_model`).
 
     Returns
     -------
@@ -127,39 +171,18 @@ def model_matrices(params, model: str = "lecture"):
     >>> np.diag(K), b
     (array([1.1, 1. , 0.9]), array([ 0.1,  0. , -0.2]))
     """
+    params, model = infer_model(params, model)
     names = param_names(model)
     p = np.asarray(params, dtype=float)
     if p.shape != (len(names),):
         raise ValueError(
             f"model {model!r} has {len(names)} parameters {names}, got an array of shape {p.shape}"
         )
-    if model in _DT:
-        T = np.eye(3) + np.tensordot(p[:3], _DT[model], axes=1)
-        p = p[3:]
-    else:
-        T = np.eye(3)
-    return T, np.diag(p[:3]), p[3:6].copy()
+    return _matrices(p, model)
 
 
-def check_samples(samples, name: str = "samples", min_rows: int = 1) -> np.ndarray:
-    """Return ``samples`` as a float array of shape ``(N, 3)`` or raise ``ValueError``.
-
-    The message says what was wrong and what to do about it.
-    """
-    x = np.asarray(samples, dtype=float)
-    if x.ndim != 2 or x.shape[1] != 3:
-        hint = " (did you pass the transpose? samples are rows)" if x.ndim == 2 and x.shape[0] == 3 else ""
-        raise ValueError(f"{name} must have shape (N, 3), one sample per row; got shape {x.shape}{hint}")
-    bad = ~np.isfinite(x).all(axis=1)
-    if bad.any():
-        rows = np.flatnonzero(bad)
-        raise ValueError(
-            f"{name} contains NaN or inf in {bad.sum()} row(s), first at row {rows[0]}: "
-            "drop those rows (e.g. x[np.isfinite(x).all(axis=1)]) before calibrating"
-        )
-    if len(x) < min_rows:
-        raise ValueError(f"{name} has {len(x)} rows, at least {min_rows} are needed")
-    return x
+#: The shape check of every 3-axis function, :func:`mcsensors.validation.samples` (kept importable here).
+check_samples = validation.samples
 
 
 def distinct_orientations(samples, min_angle: float = np.deg2rad(10.0)) -> np.ndarray:
@@ -189,31 +212,49 @@ def distinct_orientations(samples, min_angle: float = np.deg2rad(10.0)) -> np.nd
     return np.array(kept).reshape(-1, 3)
 
 
-@dataclass
-class TriaxialCalibration:
+class _AcceptsParamNames(type):
+    """Metaclass: ``TriaxialCalibration(param_names=...)`` (the old field) still builds, with a warning.
+
+    A metaclass because every ``@dataclass`` subclass (MagCalibration, DorveauxCalibration)
+    generates its own ``__init__``, so a shim in one ``__init__`` would not reach them.
+    """
+
+    def __call__(cls, *args, **kwargs):
+        if "param_names" in kwargs:
+            if "names" in kwargs:
+                raise TypeError(f"{cls.__name__}() got both param_names= (deprecated) and names=: pass only names=")
+            warn_deprecated(f"{cls.__name__}(param_names=)", f"{cls.__name__}(names=)")
+            kwargs["names"] = kwargs.pop("param_names")
+        return super().__call__(*args, **kwargs)
+
+
+@dataclass(repr=False, kw_only=True)
+class TriaxialCalibration(FitResult, metaclass=_AcceptsParamNames):
     """Result of a three-axis calibration ``x = T K (x' + b')``.
+
+    Besides the fields of :class:`mcsensors.results.FitResult` (``params`` in the
+    order of ``names``, ``std``, ``covariance``, ``residuals``, ``converged``,
+    ``message``, ``iterations``, and the derived ``rms``, ``passed``, ``correlation``,
+    ``condition``):
 
     Attributes
     ----------
     model : str
         ``"lecture"`` or ``"triangular"`` (9 parameters), or ``"diagonal"`` (6).
-    params : ndarray
-        ``Θ`` in the order of ``param_names``.
-    param_names : tuple of str
     T, K : ndarray, shape (3, 3)
-        Misalignment and scale matrices.
+        Misalignment and scale matrices (default: from ``params`` and ``model``).
     b : ndarray, shape (3,)
         Offset ``b'`` in raw units, added before scaling.
+    A : ndarray, shape (3, 3)
+        ``T K``, the matrix :meth:`apply` multiplies by (a property).
     target_norm : float
         The norm the calibrated samples should have (``g`` or 1).
     residuals : ndarray, shape (N,)
-        ``‖h(Θ, x'_k)‖ − target_norm`` at the solution.
+        ``‖h(Θ, x'_k)‖ − target_norm`` at the solution, so ``rms`` is in the unit of ``target_norm``.
     cost_before, cost_after : float
         ``Σ_k (‖·‖ − target_norm)²`` for the raw samples and after calibration.
     std : ndarray
         1σ of every parameter from ``(JᵀJ)⁻¹ σ̂²`` (``inf`` where unobservable).
-    covariance : ndarray, shape (n, n)
-        That covariance (NaN in the rows and columns of unobservable parameters).
     singular_values : ndarray
         Singular values of the column-normalised Jacobian at the solution
         (scale-free, so raw counts and m/s² compare alike).
@@ -225,64 +266,69 @@ class TriaxialCalibration:
         Parameters the cost cannot see.
     iterations : int
         Function evaluations used by the optimiser.
+
+    ``param_names`` is the deprecated spelling of ``names``.
+
+    Examples
+    --------
+    >>> cal = TriaxialCalibration(model="diagonal", params=np.array([1.0, 1.0, 1.0, 0.1, 0.0, 0.0]),
+    ...                           target_norm=9.8)
+    >>> cal.names[:2], cal.apply([[0.0, 0.0, -9.8]]).tolist()
+    (('s_x', 's_y'), [[0.1, 0.0, -9.8]])
     """
 
-    model: str
-    params: np.ndarray
-    param_names: tuple
-    T: np.ndarray
-    K: np.ndarray
-    b: np.ndarray
-    target_norm: float
-    residuals: np.ndarray
-    cost_before: float
-    cost_after: float
-    std: np.ndarray
-    covariance: np.ndarray
-    singular_values: np.ndarray
-    rank: int
+    model: str = "diagonal"
+    T: np.ndarray | None = None
+    K: np.ndarray | None = None
+    b: np.ndarray | None = None
+    target_norm: float = 1.0
+    cost_before: float = float("nan")
+    cost_after: float = float("nan")
+    singular_values: np.ndarray | None = None
+    rank: int | None = None
     unobservable: tuple = ()
-    iterations: int = 0
+
+    _saved = ("model", "target_norm", "cost_before", "cost_after", "unobservable")
+
+    param_names = deprecated_alias("param_names", "names")
+
+    def __post_init__(self):
+        self.params = np.asarray(self.params, dtype=float)
+        self.unobservable = tuple(self.unobservable)
+        n = len(self.params)
+        if not self.names and self.model in PARAM_NAMES:
+            self.names = param_names(self.model)
+        if self.T is None or self.K is None or self.b is None:
+            if self.model not in PARAM_NAMES:
+                raise ValueError(f"a {self.model!r} calibration needs T, K and b: pass them")
+            T, K, b = _matrices(self.params, self.model)
+            self.T = T if self.T is None else self.T
+            self.K = K if self.K is None else self.K
+            self.b = b if self.b is None else self.b
+        if len(self.std) != n:
+            self.std = np.full(n, np.inf)
+        if np.shape(self.covariance) != (n, n):
+            self.covariance = np.full((n, n), np.nan)
+        if self.singular_values is None:
+            self.singular_values = np.full(n, np.nan)
+        if self.rank is None:
+            self.rank = n - len(self.unobservable)
+
+    @property
+    def A(self) -> np.ndarray:
+        """``T K``: the correction matrix, ``apply(raw) = A (raw + b')``."""
+        return self.T @ self.K
 
     def apply(self, raw) -> np.ndarray:
         """Correct raw samples: ``T K (raw + b')``, rows in, rows out."""
         x = check_samples(raw, "raw")
         return (x + self.b) @ (self.T @ self.K).T
 
-    @property
-    def correlation(self) -> np.ndarray:
-        """Correlation matrix of the parameters (NaN for unobservable ones)."""
-        with np.errstate(invalid="ignore", divide="ignore"):
-            return self.covariance / np.outer(self.std, self.std)
-
-    @property
-    def rms(self) -> float:
-        """Root mean square of the norm residuals (the unit of ``target_norm``)."""
-        return float(np.sqrt(np.mean(self.residuals ** 2))) if len(self.residuals) else float("nan")
-
-    @property
-    def condition(self) -> float:
-        """Condition number of the Jacobian at the solution (``inf`` if rank deficient)."""
-        s = self.singular_values
-        return float(s[0] / s[-1]) if s[-1] > 0 else float("inf")
-
-    def to_dict(self) -> dict:
-        """A JSON-safe summary: model, parameters by name, their 1σ, fit quality."""
-        std = [None if not np.isfinite(v) else float(v) for v in self.std]
-        return {
-            "model": self.model,
-            "params": dict(zip(self.param_names, map(float, self.params))),
-            "std": dict(zip(self.param_names, std)),
-            "target_norm": self.target_norm,
-            "rms": self.rms,
-            "cost_before": self.cost_before,
-            "cost_after": self.cost_after,
-            "unobservable": list(self.unobservable),
-        }
-
     @classmethod
     def from_dict(cls, d: dict) -> "TriaxialCalibration":
         """Rebuild a calibration from :meth:`to_dict` output (fit diagnostics are not kept).
+
+        Dicts saved before the ``"type"`` key existed load too.
 
         Examples
         --------
@@ -291,85 +337,32 @@ class TriaxialCalibration:
         >>> cal.apply([[0.0, 0.0, -9.8]]).tolist()
         [[0.1, 0.0, -9.8]]
         """
+        if not isinstance(d, dict) or "params" not in d or "model" not in d:
+            raise ValueError("from_dict needs a dict with 'model' and 'params' entries, as to_dict() writes it")
+        kind = d.get("type", cls.__name__)
+        sub = _registered(kind)
+        if kind != cls.__name__ and sub is not None and issubclass(sub, cls) \
+                and sub.from_dict.__func__ is not TriaxialCalibration.from_dict.__func__:
+            return sub.from_dict(d)      # its own saved form (MagCalibration)
         names = param_names(d["model"])
         try:
-            params = np.array([float(d["params"][n]) for n in names])
+            params = {n: float(d["params"][n]) for n in names}
         except KeyError as e:
             raise ValueError(f"model {d['model']!r} needs parameter {e.args[0]!r}") from None
-        std = np.array([np.inf if d.get("std", {}).get(n) is None else d["std"][n] for n in names], float)
-        T, K, b = model_matrices(params, d["model"])
-        n = len(names)
-        return cls(model=d["model"], params=params, param_names=names, T=T, K=K, b=b,
-                   target_norm=float(d.get("target_norm", 1.0)), residuals=np.zeros(0),
-                   cost_before=float(d.get("cost_before", np.nan)),
-                   cost_after=float(d.get("cost_after", np.nan)), std=std,
-                   covariance=np.full((n, n), np.nan), singular_values=np.full(n, np.nan),
-                   rank=n - len(d.get("unobservable", ())), unobservable=tuple(d.get("unobservable", ())))
-
-    def as_table(self) -> str:
-        """The parameters with their 1σ, one per line, for printing."""
-        return parameter_table(self.param_names, self.params, self.std)
+        std = d.get("std") or {}
+        # In the model's order (the base takes the dict's), then the base checks type and version.
+        return super().from_dict({**d, "type": kind, "params": params,
+                                   "std": {n: std.get(n) for n in names}})
 
 
-def parameter_table(names, values, std) -> str:
-    """Parameters with their 1σ, one per line (the ``as_table`` of every calibration result).
-
-    Examples
-    --------
-    >>> print(parameter_table(["s_x", "b'_x"], [1.002, -0.031], [1e-4, 2e-3]))
-       param         value     1 sigma
-         s_x         1.002      0.0001
-        b'_x        -0.031       0.002
-    """
-    rows = [f"{'param':>8}  {'value':>12}  {'1 sigma':>10}"]
-    for n, v, s in zip(names, values, std):
-        rows.append(f"{n:>8}  {v:12.6g}  {s:10.3g}")
-    return "\n".join(rows)
-
-
-def _normalised_rank(JtJ):
-    """Singular values and numerical rank (relative tolerance 1e-6) of the column-normalised Jacobian.
-
-    Normalising the columns judges parameters of very different size (scales ~1e-3 per
-    count, offsets ~3e4 counts) alike.
-    """
-    d = np.sqrt(np.diag(JtJ))
-    d[d == 0] = 1.0
-    sv = np.sqrt(np.clip(np.linalg.eigvalsh(JtJ / np.outer(d, d)), 0, None))[::-1]
-    return sv, int(np.sum(sv > sv[0] * 1e-6))
-
-
-def free_covariance(JtJ, r, free, n_samples):
-    """1σ and covariance of a least-squares fit whose parameters ``~free`` were held fixed.
-
-    ``σ² = ‖r‖² / (n_samples − n_free)`` times the inverse of the free block of ``JᵀJ``;
-    fixed parameters get ``std = inf`` and ``NaN`` covariance, as does every
-    parameter when that block is singular.
-
-    Examples
-    --------
-    >>> JtJ = np.diag([4.0, 1.0])
-    >>> r = np.array([0.1, -0.1, 0.2, 0.0])
-    >>> std, cov = free_covariance(JtJ, r, np.array([True, False]), n_samples=4)
-    >>> np.round(std, 4)
-    array([0.0707,    inf])
-    """
-    n = len(free)
-    std = np.full(n, np.inf)
-    covariance = np.full((n, n), np.nan)
-    sigma2 = float(r @ r) / max(n_samples - int(np.sum(free)), 1)
-    try:
-        cov = np.linalg.inv(JtJ[np.ix_(free, free)]) * sigma2
-    except np.linalg.LinAlgError:
-        return std, covariance
-    covariance[np.ix_(free, free)] = cov
-    std[free] = np.sqrt(np.clip(np.diag(cov), 0, None))
-    return std, covariance
+def _registered(kind):
+    from . import results
+    return results._REGISTRY.get(kind)
 
 
 def _model(p, x, model):
     """``h = T K (x' + b')`` and the pieces the Jacobian reuses."""
-    T, K, b = model_matrices(p, model)
+    T, K, b = _matrices(p, model)
     u = x + b                       # x' + b'
     v = u * np.diag(K)              # K (x' + b')
     h = v if model == "diagonal" else v @ T.T  # T K (x' + b')
@@ -441,12 +434,14 @@ def default_x0(samples, target_norm: float, model: str) -> np.ndarray:
     return np.r_[np.zeros(3), start] if model in _DT else start
 
 
-def fit_norm(samples, target_norm: float, model: str = "diagonal", x0=None, *,
+@keyword_only(2)
+def fit_norm(samples, target_norm: float, *, model: str = "diagonal", x0=None,
              what: str = "samples", min_orientations: int = 6, solver: str = "lm") -> TriaxialCalibration:
     """Fit ``Θ`` so that ``‖T K (x'_k + b')‖`` equals ``target_norm`` for every sample.
 
     Levenberg–Marquardt on the residuals ``‖h(Θ, x'_k)‖ − target_norm`` with an
-    analytic Jacobian: :func:`mcsensors.optimize.levenberg_marquardt` by default,
+    analytic Jacobian, through :func:`mcsensors.optimize.solve`: the lecture's
+    :func:`mcsensors.optimize.levenberg_marquardt` by default (its default options),
     or scipy's MINPACK (``solver="minpack"``), which gives the same answer. The
     sensor-specific front ends are :func:`mcsensors.accelerometer.calibrate`
     and, later, the magnetometer's.
@@ -469,6 +464,7 @@ def fit_norm(samples, target_norm: float, model: str = "diagonal", x0=None, *,
     Returns
     -------
     TriaxialCalibration
+        ``converged`` and ``message`` say whether the solver stopped on its tolerance.
 
     Raises
     ------
@@ -478,6 +474,8 @@ def fit_norm(samples, target_norm: float, model: str = "diagonal", x0=None, *,
 
     Warns
     -----
+    ConvergenceWarning
+        When the solver stops on its iteration limit (the result has ``converged=False``).
     UnobservableWarning
         For ``model="lecture"``: with the skew-symmetric ``T = I + S`` one has
         ``‖T v‖² = ‖v‖² + ‖S v‖²``, even in ``Δψ, Δθ, Δφ`` and flat at ``S = 0``,
@@ -508,19 +506,16 @@ def fit_norm(samples, target_norm: float, model: str = "diagonal", x0=None, *,
     residual = lambda q: _norm_residuals(full(q), *args)  # noqa: E731
     jacobian = ((lambda q: _norm_jacobian(full(q), *args)) if free.all()  # noqa: E731
                 else (lambda q: _norm_jacobian(full(q), *args)[:, free]))
-    if solver == "lm":
-        sol = levenberg_marquardt(residual, jacobian, p0[free])
-    elif solver == "minpack":
-        sol = least_squares(residual, p0[free], jac=jacobian, method="lm", x_scale="jac",
-                            xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=200 * len(p0))
-    else:
-        raise ValueError(f"unknown solver {solver!r}: use 'lm' (mcsensors.optimize) or 'minpack' (scipy)")
+    fitted = f"the fit of the {what}"
+    # Today's options of both solvers, passed explicitly, so results stay what they were.
+    sol = solve(residual, jacobian, p0[free], solver=solver, what=fitted, lm={},
+                minpack=dict(x_scale="jac", xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=200 * len(p0)))
     params = full(sol.x)
     h_fit = _model(params, x, model)[0]
     r = sol.fun
     J = _norm_jacobian(params, *args)
     JtJ = J.T @ J  # 9×9 at most: singular values and covariance from it, not from J itself
-    sv, rank = _normalised_rank(JtJ)
+    sv, rank = normalised_singular_values(JtJ)
     std, covariance = free_covariance(JtJ, r, free, len(x))
     # Coverage is judged on the calibrated directions: raw counts all point one way, and a
     # degenerate fit (one pose, three poses) collapses them to a few directions.
@@ -556,10 +551,14 @@ def fit_norm(samples, target_norm: float, model: str = "diagonal", x0=None, *,
             UnobservableWarning,
             stacklevel=3,
         )
-    T, K, b = model_matrices(params, model)
+    message = "" if sol.converged else (
+        f"{fitted}: {sol.solver} stopped after {sol.nfev} evaluations without converging "
+        f"({sol.message}); check the data or start from a better x0")
+    T, K, b = _matrices(params, model)
     return TriaxialCalibration(
-        model=model, params=params, param_names=names, T=T, K=K, b=b,
+        model=model, params=params, names=names, T=T, K=K, b=b,
         target_norm=float(target_norm), residuals=r,
         cost_before=float(r0 @ r0), cost_after=float(r @ r),
-        std=std, covariance=covariance, singular_values=sv, rank=rank, unobservable=unobs, iterations=int(sol.nfev),
+        std=std, covariance=covariance, singular_values=sv, rank=rank, unobservable=unobs,
+        iterations=int(sol.nfev), converged=bool(sol.converged), message=message,
     )
