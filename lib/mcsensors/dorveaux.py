@@ -46,14 +46,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ._compat import keyword_only, warn_deprecated
+from .optimize import ConvergenceWarning
+from .results import free_covariance, normalised_singular_values
 from .triaxial import (
     TriaxialCalibration,
     _norm_jacobian,
-    _normalised_rank,
     check_samples,
     default_x0,
     distinct_orientations,
-    free_covariance,
     model_matrices,
     param_names,
 )
@@ -62,35 +63,49 @@ __all__ = ["DorveauxCalibration", "ConvergenceWarning", "calibrate", "affine_to_
            "params_to_affine", "iterate_composed"]
 
 
-class ConvergenceWarning(UserWarning):
-    """The iteration stopped at ``max_iter`` before the cost settled."""
-
-
-@dataclass
+@dataclass(repr=False, kw_only=True)
 class DorveauxCalibration(TriaxialCalibration):
     """Result of :func:`calibrate`: a :class:`~mcsensors.triaxial.TriaxialCalibration` plus the iteration.
 
     Attributes (besides those of ``TriaxialCalibration``)
     ------------------------------------------------------
-    A : ndarray, shape (3, 3)
-        The composed linear part; the calibrated reading is ``A x + B``.
-    B : ndarray, shape (3,)
+    A_composed : ndarray, shape (3, 3)
+        The composed linear part ``Q T K``; the calibrated reading of the
+        iteration is ``A_composed x + B_composed`` (``apply`` drops the rotation ``Q``).
+    B_composed : ndarray, shape (3,)
     rotation : ndarray, shape (3, 3)
-        ``Q`` of ``A = Q T K``: the rotation that the norm cannot see (the
+        ``Q`` of ``A_composed = Q T K``: the rotation that the norm cannot see (the
         identity for the diagonal model).
     cost_history : ndarray
         ``Σ_k (‖A x_k + B‖ − r)²`` at the start and after every iteration.
     converged : bool
+        The cost settled before ``max_iter`` (the base field).
+
+    ``A`` and ``B`` still return ``A_composed`` and ``B_composed`` for this release, with a
+    warning; after it ``A`` is every calibration's ``T K``.
     """
 
-    A: np.ndarray = field(default_factory=lambda: np.eye(3))
-    B: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    A_composed: np.ndarray = field(default_factory=lambda: np.eye(3))
+    B_composed: np.ndarray = field(default_factory=lambda: np.zeros(3))
     rotation: np.ndarray = field(default_factory=lambda: np.eye(3))
     cost_history: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    converged: bool = False
+
+    @property
+    def A(self) -> np.ndarray:
+        """Deprecated: for this release still ``A_composed`` (``Q T K``); then ``T K`` as in every calibration."""
+        warn_deprecated("DorveauxCalibration.A (= Q T K)",
+                        "DorveauxCalibration.A_composed (after this release .A is T K, as for every calibration)")
+        return self.A_composed
+
+    @property
+    def B(self) -> np.ndarray:
+        """Deprecated: ``B_composed``."""
+        warn_deprecated("DorveauxCalibration.B", "DorveauxCalibration.B_composed")
+        return self.B_composed
 
 
-def params_to_affine(params, model: str = "triangular"):
+@keyword_only(1)
+def params_to_affine(params, *, model: str = "triangular"):
     """``(A, B)`` of the map ``x ↦ T K (x + b') = A x + B`` for ``Θ`` of ``model``.
 
     Examples
@@ -99,12 +114,13 @@ def params_to_affine(params, model: str = "triangular"):
     >>> np.diag(A), B
     (array([2. , 1. , 0.5]), array([ 2.,  0., -1.]))
     """
-    T, K, b = model_matrices(params, model)
+    T, K, b = model_matrices(params, model=model)
     A = T @ K
     return A, A @ b
 
 
-def affine_to_params(A, B, model: str = "triangular"):
+@keyword_only(2)
+def affine_to_params(A, B, *, model: str = "triangular"):
     """Split ``x ↦ A x + B`` into ``Θ`` of ``model`` and the rotation the norm cannot see.
 
     ``A = Q U`` by QR with ``diag(U) > 0``; ``U = T K`` gives the triangular
@@ -169,7 +185,8 @@ def _norm_cost(z, r):
     return float(d @ d), n
 
 
-def iterate_composed(samples, target_norm: float, n_iter: int, A0=None, B0=None, diagonal: bool = False):
+@keyword_only(3)
+def iterate_composed(samples, target_norm: float, n_iter: int, *, A0=None, B0=None, diagonal: bool = False):
     """The paper's loop written literally: project, fit on the *current* samples, compose.
 
     For teaching and testing; :func:`calibrate` computes the same iterates faster.
@@ -214,15 +231,16 @@ def _diagnostics(params, x, model, target):
     names = param_names(model)
     J = _norm_jacobian(params, x, model, target)
     JtJ = J.T @ J
-    sv, rank = _normalised_rank(JtJ)
-    T, K, b = model_matrices(params, model)
+    sv, rank = normalised_singular_values(JtJ)
+    T, K, b = model_matrices(params, model=model)
     h = _affine(x + b, T @ K, np.zeros(3))
     r = np.linalg.norm(h, axis=1) - target
     std, cov = free_covariance(JtJ, r, np.ones(len(names), bool), len(x))
     return r, h, sv, rank, std, cov
 
 
-def calibrate(samples, target_norm: float = 1.0, model: str = "triangular", *, x0="ellipsoid",
+@keyword_only(1)
+def calibrate(samples, *, target_norm: float = 1.0, model: str = "triangular", x0="ellipsoid",
               max_iter: int = 5000, tol: float = 1e-12, what: str = "samples",
               min_orientations: int = 6) -> DorveauxCalibration:
     """Calibrate a three-axis sensor by Dorveaux's iterated linear least squares on the sphere.
@@ -235,7 +253,8 @@ def calibrate(samples, target_norm: float = 1.0, model: str = "triangular", *, x
     target_norm : float, default 1
         Radius ``r`` of the sphere: ``g`` for an accelerometer in m/s², 1 to
         normalise, or the local field strength for a magnetometer.
-    model : {"triangular", "diagonal"}
+    model : {"triangular", "diagonal"}, default "triangular"
+        The default because the subject of the method is misalignment.
         ``"triangular"``: a general affine map per iteration (12 unknowns), reported
         as Tedaldi's 9 observable parameters plus the hidden rotation.
         ``"diagonal"``: per-axis gains and offsets only (6 unknowns).
@@ -259,9 +278,9 @@ def calibrate(samples, target_norm: float = 1.0, model: str = "triangular", *, x
     -------
     DorveauxCalibration
         ``.params``, ``.T``, ``.K``, ``.b``, ``.std``, ``.apply`` as from
-        :func:`mcsensors.accelerometer.calibrate`, and ``.A``, ``.B``,
-        ``.rotation``, ``.cost_history``, ``.converged``; ``.iterations`` counts
-        the least-squares solves.
+        :func:`mcsensors.accelerometer.calibrate`, and ``.A_composed``, ``.B_composed``,
+        ``.rotation``, ``.cost_history``, ``.converged`` (``.message`` says why not);
+        ``.iterations`` counts the least-squares solves.
 
     Raises
     ------
@@ -277,8 +296,8 @@ def calibrate(samples, target_norm: float = 1.0, model: str = "triangular", *, x
     >>> truth = [0.004, -0.009, 0.02, 1.02, 0.98, 1.01, 0.1, -0.2, 0.05]
     >>> raw = accelerometer.simulate_static_poses(truth, n_poses=15, samples_per_pose=20,
     ...                                           noise_std=0.01, model="triangular", rng=rng)
-    >>> cal = calibrate(raw, 9.8)
-    >>> lm = accelerometer.calibrate(raw, 9.8, model="triangular")
+    >>> cal = calibrate(raw, target_norm=9.8)
+    >>> lm = accelerometer.calibrate(raw, g=9.8, model="triangular")
     >>> cal.converged, bool(np.allclose(cal.params, lm.params, atol=1e-6))
     (True, True)
     """
@@ -314,7 +333,7 @@ def calibrate(samples, target_norm: float = 1.0, model: str = "triangular", *, x
         p0 = np.asarray(x0, dtype=float)
         if p0.shape != (len(names),):
             raise ValueError(f"x0 must have {len(names)} entries {names}, got shape {p0.shape}")
-        A, B = params_to_affine(p0, model)
+        A, B = params_to_affine(p0, model=model)
 
     # Fixed design: the affine map is refitted on the (centred, scaled) raw samples each time.
     c = x.mean(axis=0)
@@ -376,18 +395,21 @@ def calibrate(samples, target_norm: float = 1.0, model: str = "triangular", *, x
         if prev - cost <= tol * prev or cost <= tol * cost0:
             converged = True
             break
+    message = ""
     if not converged:
-        warnings.warn(f"Dorveaux's iteration did not settle in {max_iter} iterations "
-                      f"(last relative decrease {(costs[-2] - costs[-1]) / costs[-2]:.1e}); "
-                      "raise max_iter or check the coverage of the samples", ConvergenceWarning, stacklevel=2)
+        message = (f"Dorveaux's iteration did not settle in {max_iter} iterations "
+                   f"(last relative decrease {(costs[-2] - costs[-1]) / costs[-2]:.1e}); "
+                   "raise max_iter or check the coverage of the samples")
+        warnings.warn(message, ConvergenceWarning, stacklevel=3)
 
-    params, Qrot = affine_to_params(A, B, model)
+    params, Qrot = affine_to_params(A, B, model=model)
     res, h, svals, rank, std, cov = _diagnostics(params, x, model, r)
     check_coverage(h)
-    T, K, b = model_matrices(params, model)
+    T, K, b = model_matrices(params, model=model)
     r0 = np.linalg.norm(x, axis=1) - r
     return DorveauxCalibration(
-        model=model, params=params, param_names=names, T=T, K=K, b=b, target_norm=r,
+        model=model, params=params, names=names, T=T, K=K, b=b, target_norm=r,
         residuals=res, cost_before=float(r0 @ r0), cost_after=float(res @ res), std=std,
         covariance=cov, singular_values=svals, rank=rank, iterations=it,
-        A=A, B=B, rotation=Qrot, cost_history=np.array(costs), converged=converged)
+        A_composed=A, B_composed=B, rotation=Qrot, cost_history=np.array(costs),
+        converged=converged, message=message)

@@ -14,9 +14,10 @@ once ``−g`` ("down"):
 
 That closed form is then refined by Levenberg–Marquardt on the lecture's norm
 cost (:func:`mcsensors.accelerometer.calibrate`), which also absorbs poses that
-are not exactly level, and the result is accepted only if it fits (ArduPilot's
-fitness threshold, 0.1 (m/s²)²) and its parameters are plausible (ArduPilot's
-``accept_result``: every ``|b'_i| ≤ g`` and ``0.8 ≤ s_i ≤ 1.2``).
+are not exactly level, and the result is accepted only if it fits (the RMS norm
+residual, ``fitness``, at most ``max_fitness = √0.1 ≈ 0.316`` m/s², ArduPilot's
+threshold of 0.1 (m/s²)² on the mean square) and its parameters are plausible
+(ArduPilot's ``accept_result``: every ``|b'_i| ≤ g`` and ``0.8 ≤ s_i ≤ 1.2``).
 
 Readings are in m/s², as an autopilot's IMU driver gives them (nominal scale,
 not yet calibrated), body frame FRD: a level vehicle at rest reads about
@@ -25,11 +26,15 @@ not yet calibrated), body frame FRD: a level vehicle at rest reads about
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from . import accelerometer
+from ._compat import deprecated_alias, keyword_only, warn_deprecated
+from .constants import G
+from .results import ShortRepr
 from .triaxial import TriaxialCalibration, check_samples
 
 __all__ = ["FACES", "SixPositionCalibration", "SixPositionResult", "face_down"]
@@ -49,8 +54,12 @@ _FACE_AXIS = {
 }
 _AXIS_FACE = {v: k for k, v in _FACE_AXIS.items()}
 
+#: Default ``max_fitness`` (m/s², RMS): ArduPilot's ``ACCEL_CAL_TOLERANCE`` 0.1 (m/s²)² on the mean square.
+MAX_FITNESS = math.sqrt(0.1)
 
-def face_down(mean, g: float = accelerometer.G, tol: float = 5.0) -> str:
+
+@keyword_only(1)
+def face_down(mean, *, g: float = G, tol: float = 5.0) -> str:
     """Which face of the vehicle is down, from a still mean reading.
 
     The axis with the largest reading must be within ``tol`` of ``±g`` and the
@@ -111,36 +120,50 @@ def face_down(mean, g: float = accelerometer.G, tol: float = 5.0) -> str:
     return _AXIS_FACE[(i, 1 if m[i] > 0 else -1)]
 
 
-@dataclass
-class SixPositionResult:
+@dataclass(repr=False)
+class SixPositionResult(ShortRepr):
     """Outcome of :meth:`SixPositionCalibration.solve`.
 
     Attributes
     ----------
-    ok : bool
+    passed : bool
         Whether the calibration was accepted.
-    reason : str
-        Why not, in sentences a user can act on; ``""`` when ``ok``.
+    message : str
+        Why not, in sentences a user can act on; ``""`` when ``passed``.
     calibration : TriaxialCalibration or None
         Levenberg–Marquardt refinement (diagonal model), started at the closed form.
     closed_form : ndarray or None, shape (6,)
         ``[s_x s_y s_z b'_x b'_y b'_z]`` from the up/down readings of each axis.
     fitness : float
-        Mean squared norm residual ``mean_k (‖K (a'_k + b')‖ − g)²`` over every
-        sample of the six poses, (m/s²)²; ``nan`` if no fit was made.
-    threshold : float
-        The fitness threshold used.
+        RMS norm residual ``√(mean_k (‖K (a'_k + b')‖ − g)²)`` over every sample
+        of the six poses, m/s² (ArduPilot's meaning, the same as the
+        magnetometer's); ``nan`` if no fit was made.
+    max_fitness : float
+        The largest accepted ``fitness`` (m/s²).
     faces : tuple of str
         The faces of the recorded poses, in order.
+
+    ``ok``, ``reason`` and ``threshold`` (the mean-square threshold, ``max_fitness²``)
+    are the deprecated spellings.
     """
 
-    ok: bool
-    reason: str
+    passed: bool
+    message: str
     calibration: TriaxialCalibration | None = None
     closed_form: np.ndarray | None = None
     fitness: float = float("nan")
-    threshold: float = 0.1
+    max_fitness: float = MAX_FITNESS
     faces: tuple = ()
+
+    ok = deprecated_alias("ok", "passed")
+    reason = deprecated_alias("reason", "message")
+
+    @property
+    def threshold(self) -> float:
+        """Deprecated: the old mean-square threshold, ``max_fitness²`` ((m/s²)²)."""
+        warn_deprecated("SixPositionResult.threshold (a mean square)",
+                        "SixPositionResult.max_fitness (an RMS, m/s²)")
+        return self.max_fitness ** 2
 
 
 @dataclass
@@ -163,14 +186,18 @@ class SixPositionCalibration:
     min_angle : float, default π/4
         Smallest angle (rad) between the mean readings of two poses; a pose
         closer than that to a recorded one is refused.
-    fitness_threshold : float, default 0.1
-        Largest accepted fitness, (m/s²)² (ArduPilot's ``ACCEL_CAL_TOLERANCE``).
+    max_fitness : float, default √0.1 ≈ 0.316
+        Largest accepted fitness, the RMS norm residual in m/s² (ArduPilot's
+        ``ACCEL_CAL_TOLERANCE``, 0.1 (m/s²)² on the mean square).
     face_tol : float, default 5.0
         Tolerance of :func:`face_down` (m/s²).
     scale_range : (float, float), default (0.8, 1.2)
         Accepted range of every scale factor (ArduPilot's ``accept_result``).
     max_offset : float, optional
         Largest accepted ``|b'_i|`` (m/s²); default ``g`` (ArduPilot).
+    fitness_threshold : float, optional
+        Deprecated: the same threshold as a mean square, (m/s²)²; it sets
+        ``max_fitness = √fitness_threshold``.
 
     Notes
     -----
@@ -196,17 +223,27 @@ class SixPositionCalibration:
     ...                                               noise_std=0.02, directions=u, rng=rng)
     ...     _ = cal.add_pose(raw)
     >>> res = cal.solve()
-    >>> res.ok, np.round(res.calibration.params, 2)
+    >>> res.passed, np.round(res.calibration.params, 2)
     (True, array([ 1.02,  0.98,  1.01,  0.1 , -0.2 ,  0.05]))
-    >>> bool(res.fitness < 0.1)
+    >>> bool(res.fitness < res.max_fitness)
     True
     """
 
-    def __init__(self, g: float = accelerometer.G, *, max_std: float = 0.25,
-                 min_angle: float = np.pi / 4, fitness_threshold: float = 0.1,
-                 face_tol: float = 5.0, scale_range=(0.8, 1.2), max_offset: float | None = None):
+    @keyword_only(1)
+    def __init__(self, *, g: float = G, max_std: float = 0.25,
+                 min_angle: float = np.pi / 4, max_fitness: float = MAX_FITNESS,
+                 face_tol: float = 5.0, scale_range=(0.8, 1.2), max_offset: float | None = None,
+                 fitness_threshold: float | None = None):
+        if fitness_threshold is not None:
+            warn_deprecated("SixPositionCalibration(fitness_threshold=) (a mean square, (m/s²)²)",
+                            "SixPositionCalibration(max_fitness=) (an RMS, m/s²; "
+                            "max_fitness = sqrt(fitness_threshold))")
+            if max_fitness != MAX_FITNESS:
+                raise TypeError("SixPositionCalibration() got both fitness_threshold= (deprecated) "
+                                "and max_fitness=: pass only max_fitness=")
         for name, v in (("g", g), ("max_std", max_std), ("min_angle", min_angle),
-                        ("fitness_threshold", fitness_threshold), ("face_tol", face_tol)):
+                        ("fitness_threshold", 0.1 if fitness_threshold is None else fitness_threshold),
+                        ("max_fitness", max_fitness), ("face_tol", face_tol)):
             if not (isinstance(v, (int, float, np.floating, np.integer)) and v > 0):
                 raise ValueError(f"{name} must be a positive number, got {v!r}")
         lo, hi = (float(v) for v in scale_range)
@@ -215,11 +252,18 @@ class SixPositionCalibration:
         self.g = float(g)
         self.max_std = float(max_std)
         self.min_angle = float(min_angle)
-        self.fitness_threshold = float(fitness_threshold)
+        self.max_fitness = float(max_fitness if fitness_threshold is None else math.sqrt(fitness_threshold))
         self.face_tol = float(face_tol)
         self.scale_range = (lo, hi)
         self.max_offset = self.g if max_offset is None else float(max_offset)
         self._poses: list[_Pose] = []
+
+    @property
+    def fitness_threshold(self) -> float:
+        """Deprecated: ``max_fitness²``, the threshold as a mean square ((m/s²)²)."""
+        warn_deprecated("SixPositionCalibration.fitness_threshold (a mean square)",
+                        "SixPositionCalibration.max_fitness (an RMS, m/s²)")
+        return self.max_fitness ** 2
 
     # --- recording ---------------------------------------------------------------
     @property
@@ -280,7 +324,7 @@ class SixPositionCalibration:
                     f"already recorded (at least {np.degrees(self.min_angle):.0f} are needed): turn the "
                     f"vehicle onto another face (still missing: {todo})"
                 )
-        face = face_down(m, self.g, self.face_tol)
+        face = face_down(m, g=self.g, tol=self.face_tol)
         self._poses.append(_Pose(face=face, mean=m, samples=x))
         return face
 
@@ -339,28 +383,28 @@ class SixPositionCalibration:
         Returns
         -------
         SixPositionResult
-            ``ok`` is false, with a ``reason``, when a face is missing or
-            repeated, the fit fails, the fitness exceeds ``fitness_threshold``,
+            ``passed`` is false, with a ``message``, when a face is missing or
+            repeated, the fit fails, the fitness exceeds ``max_fitness``,
             or a parameter is out of range.
         """
         faces = self.faces
         problem = self._pose_problem()
         if problem:
-            return SixPositionResult(ok=False, reason=problem[0].upper() + problem[1:] + ".",
-                                     threshold=self.fitness_threshold, faces=faces)
+            return SixPositionResult(passed=False, message=problem[0].upper() + problem[1:] + ".",
+                                     max_fitness=self.max_fitness, faces=faces)
         x0 = self.closed_form()
         samples = np.concatenate([p.samples for p in self._poses])
         try:
             cal = accelerometer.calibrate(samples, g=self.g, model="diagonal", x0=x0)
         except ValueError as err:
-            return SixPositionResult(ok=False, reason=f"The fit failed: {err}.", closed_form=x0,
-                                     threshold=self.fitness_threshold, faces=faces)
-        fitness = float(cal.cost_after) / len(cal.residuals)
+            return SixPositionResult(passed=False, message=f"The fit failed: {err}.", closed_form=x0,
+                                     max_fitness=self.max_fitness, faces=faces)
+        fitness = math.sqrt(float(cal.cost_after) / len(cal.residuals))
         reasons = []
-        if not fitness <= self.fitness_threshold:
+        if not fitness <= self.max_fitness:
             reasons.append(
-                f"The fitness {fitness:.3g} (m/s²)² exceeds the threshold {self.fitness_threshold:g} "
-                "(m/s²)²: the readings scatter too much about g, so the vehicle moved or vibrated "
+                f"The fitness (RMS norm residual) {fitness:.3g} m/s² exceeds max_fitness {self.max_fitness:.3g} "
+                "m/s²: the readings scatter too much about g, so the vehicle moved or vibrated "
                 "during a pose; record the poses again, holding the vehicle still."
             )
         s, b = cal.params[:3], cal.params[3:]
@@ -378,6 +422,6 @@ class SixPositionCalibration:
                 "(the vehicle pressed, or still moving) or the readings are not in m/s²; check "
                 "the poses and record again."
             )
-        return SixPositionResult(ok=not reasons, reason=" ".join(reasons), calibration=cal,
-                                 closed_form=x0, fitness=fitness, threshold=self.fitness_threshold,
+        return SixPositionResult(passed=not reasons, message=" ".join(reasons), calibration=cal,
+                                 closed_form=x0, fitness=fitness, max_fitness=self.max_fitness,
                                  faces=faces)

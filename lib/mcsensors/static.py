@@ -26,21 +26,24 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import accelerometer
+from . import accelerometer, validation
+from ._compat import deprecated_alias, keyword_only
+from .constants import G
+from .results import ShortRepr
 from .triaxial import TriaxialCalibration, check_samples, param_names
 
 __all__ = ["StaticIntervals", "sliding_variance_norm", "static_intervals", "initial_count"]
 
-# Largest accepted deviation of one sampling interval from the median one, as a
-# fraction of the median (0.5: every interval lies between 0.5 and 1.5 of it).
-_MAX_JITTER = 0.5
+#: The time-stamp check, :func:`mcsensors.validation.times` (kept importable here).
+check_times = validation.times
 
 
-def sliding_variance_norm(samples, window: int, *, ddof: int = 1) -> np.ndarray:
+@keyword_only(1)
+def sliding_variance_norm(samples, *, window_samples: int, ddof: int = 1) -> np.ndarray:
     """Norm of the per-axis variances over a centred sliding window.
 
-    For sample ``i`` this is ``‖(var x, var y, var z)‖`` over the ``window``
-    samples ``i − h … i + h`` (``h = window // 2``), the statistic imu_tk's
+    For sample ``i`` this is ``‖(var x, var y, var z)‖`` over the ``window_samples``
+    samples ``i − h … i + h`` (``h = window_samples // 2``), the statistic imu_tk's
     ``staticIntervalsDetector`` thresholds. All windows are computed in one
     pass from cumulative sums of ``x`` and ``x²`` (``O(N)``, no loop over
     samples); the data are first centred on their per-axis median so that the
@@ -50,8 +53,9 @@ def sliding_variance_norm(samples, window: int, *, ddof: int = 1) -> np.ndarray:
     ----------
     samples : array_like, shape (N, 3)
         Readings, one per row.
-    window : int
-        Window length in samples; odd, at least 3 and at most ``N``.
+    window_samples : int
+        Window length in samples; odd, at least 3 and at most ``N``. (The old
+        positional ``sliding_variance_norm(samples, window)`` still works, with a warning.)
     ddof : int, default 1
         Delta degrees of freedom of the variance (1, the unbiased estimate,
         as imu_tk's ``dataVariance``).
@@ -73,14 +77,14 @@ def sliding_variance_norm(samples, window: int, *, ddof: int = 1) -> np.ndarray:
     Examples
     --------
     >>> x = np.zeros((7, 3)); x[3, 0] = 3.0
-    >>> sliding_variance_norm(x, 3)
+    >>> sliding_variance_norm(x, window_samples=3)
     array([nan,  0.,  3.,  3.,  3.,  0., nan])
     """
     x = check_samples(samples)
     n = len(x)
-    w = _check_window(window, n)
+    w = _check_window(window_samples, n)
     if not (isinstance(ddof, (int, np.integer)) and 0 <= ddof < w):
-        raise ValueError(f"ddof must be an integer between 0 and window - 1 = {w - 1}, got {ddof!r}")
+        raise ValueError(f"ddof must be an integer between 0 and window_samples - 1 = {w - 1}, got {ddof!r}")
     h = w // 2
     x = x - np.median(x, axis=0)
     c1 = np.zeros((n + 1, 3))
@@ -95,57 +99,17 @@ def sliding_variance_norm(samples, window: int, *, ddof: int = 1) -> np.ndarray:
     return out
 
 
-def _check_window(window, n: int) -> int:
-    if not isinstance(window, (int, np.integer)) or isinstance(window, bool):
-        raise ValueError(f"window must be an odd integer number of samples, got {window!r}")
-    w = int(window)
+def _check_window(window_samples, n: int) -> int:
+    if not isinstance(window_samples, (int, np.integer)) or isinstance(window_samples, bool):
+        raise ValueError(f"window_samples must be an odd integer number of samples, got {window_samples!r}")
+    w = int(window_samples)
     if w < 3 or w % 2 == 0:
         raise ValueError(
-            f"window must be odd and at least 3 samples (a centred window has a middle sample), got {w}"
+            f"window_samples must be odd and at least 3 samples (a centred window has a middle sample), got {w}"
         )
     if w > n:
-        raise ValueError(f"window ({w} samples) is longer than the record ({n} samples): use a shorter window")
+        raise ValueError(f"window_samples ({w}) is longer than the record ({n} samples): use a shorter window")
     return w
-
-
-def check_times(t, n: int, what: str = "samples", *, regular: bool = True, min_samples: int = 2) -> np.ndarray:
-    """Return time stamps ``t`` (s) as a float array, or raise ``ValueError`` saying what to fix.
-
-    Checks a 1-D shape, one stamp per row of ``what`` (``n`` rows), no NaN, at least
-    ``min_samples`` stamps, strictly increasing, and (``regular=True``) no sampling
-    interval more than 50 % away from the median: a gap breaks windows and integration.
-
-    Examples
-    --------
-    >>> check_times([0.0, 0.01, 0.02], 3).tolist()
-    [0.0, 0.01, 0.02]
-    """
-    tt = np.asarray(t, dtype=float)
-    if tt.ndim != 1:
-        raise ValueError(f"t must be a 1-D array of time stamps in seconds, got shape {tt.shape}")
-    if len(tt) != n:
-        raise ValueError(f"t has {len(tt)} time stamps but {what} has {n} rows: they must match")
-    if not np.isfinite(tt).all():
-        i = int(np.flatnonzero(~np.isfinite(tt))[0])
-        raise ValueError(f"t contains NaN or inf (first at index {i}): drop those samples first")
-    if n < min_samples:
-        raise ValueError(f"{n} sample(s): at least {min_samples} are needed")
-    dt = np.diff(tt)
-    if np.any(dt <= 0):
-        i = int(np.flatnonzero(dt <= 0)[0])
-        raise ValueError(
-            f"t must be strictly increasing, but t[{i + 1}] = {tt[i + 1]!r} follows t[{i}] = {tt[i]!r}: "
-            "sort the samples by time and drop duplicated stamps")
-    med = float(np.median(dt))
-    jitter = np.abs(dt - med) / med
-    if regular and jitter.max() > _MAX_JITTER:
-        bad = np.flatnonzero(jitter > _MAX_JITTER)
-        raise ValueError(
-            f"the sampling is irregular: sampling intervals range from {dt.min():.4g} s to {dt.max():.4g} s "
-            f"around a median of {med:.4g} s, and {len(bad)} of them differ from the median by more than "
-            f"{_MAX_JITTER:.0%} (the first between t = {tt[bad[0]]:.4g} s and {tt[bad[0] + 1]:.4g} s); "
-            "resample to a uniform rate or split the record at the gaps")
-    return tt
 
 
 def initial_count(t: np.ndarray, t_init: float) -> int:
@@ -153,7 +117,7 @@ def initial_count(t: np.ndarray, t_init: float) -> int:
 
     imu_tk's rule (``DataInterval::initialInterval``), used for the detector's
     base threshold and for the gyroscope bias, so that both reproduce imu_tk
-    sample for sample. ``t`` must be increasing (see :func:`check_times`).
+    sample for sample. ``t`` must be increasing (see :func:`mcsensors.validation.times`).
 
     Examples
     --------
@@ -175,8 +139,8 @@ def _runs(mask: np.ndarray) -> np.ndarray:
     return np.column_stack([np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)])
 
 
-@dataclass
-class StaticIntervals:
+@dataclass(repr=False)
+class StaticIntervals(ShortRepr):
     """Static intervals found in a recording, and the calibration that chose them.
 
     Attributes
@@ -185,7 +149,7 @@ class StaticIntervals:
         ``[start, stop)`` sample indices of every interval, in time order. Every
         sample in an interval is the centre of a window whose variance norm is
         below ``threshold``, so the still segment itself extends up to
-        ``window // 2`` samples further on each side.
+        ``window_samples // 2`` samples further on each side.
     means : ndarray, shape (M, 3)
         Mean reading over each whole interval (raw units).
     k : float
@@ -194,8 +158,9 @@ class StaticIntervals:
         ``k * base_threshold``, in squared raw units.
     base_threshold : float
         ``ζ_init``: norm of the per-axis variances over the initial still period.
-    window : int
-        Window length in samples.
+    window_samples : int
+        Window length in samples (``window`` is its deprecated spelling: the
+        argument ``window`` of :func:`static_intervals` is in seconds).
     samples_per_interval : int
         Feature samples taken from the start of each interval (see :meth:`samples`).
     calibration : TriaxialCalibration
@@ -217,13 +182,15 @@ class StaticIntervals:
     k: float
     threshold: float
     base_threshold: float
-    window: int
+    window_samples: int
     samples_per_interval: int
     calibration: TriaxialCalibration
     costs: dict
     counts: dict
     rejected: dict = field(default_factory=dict)
     variance_norm: np.ndarray = field(default=None, repr=False)
+
+    window = deprecated_alias("window", "window_samples")
 
     def __len__(self) -> int:
         return len(self.bounds)
@@ -254,7 +221,7 @@ class StaticIntervals:
 
 def static_intervals(t, acc, *, t_init: float = 50.0, window: float = 1.01, k=range(2, 11),
                      min_intervals: int = 12, min_duration: float | None = None,
-                     samples_per_interval: int = 100, g: float = 9.81744, model: str = "diagonal",
+                     samples_per_interval: int = 100, g: float = G, model: str = "diagonal",
                      x0=None, calibrate=None) -> StaticIntervals:
     """Find the static intervals of a multi-position recording and calibrate on them.
 
@@ -286,10 +253,12 @@ def static_intervals(t, acc, *, t_init: float = 50.0, window: float = 1.01, k=ra
         Feature samples per interval: the calibration uses the *first*
         ``samples_per_interval`` samples of each interval, as imu_tk does
         (``acc_use_means = false``), so that every pose weighs the same.
-    g : float, default 9.81744
-        Local gravity (imu_tk's demo value), in the unit the calibrated output
-        should have.
+    g : float, default 9.8
+        Local gravity (the lecture's :data:`mcsensors.constants.G`), in the unit the
+        calibrated output should have. imu_tk's Xsens demo uses 9.81744
+        (``mcsensors.gyroscope.IMU_TK_XSENS``); the default was that value before.
     model : {"diagonal", "triangular", "lecture"}, default "diagonal"
+        The default: the six parameters a norm cost determines without assumptions.
     x0 : array_like, optional
         Start for the calibration, forwarded to ``calibrate``. Default: the
         calibration's own closed-form start, which works for m/s² and for raw
@@ -352,11 +321,9 @@ def static_intervals(t, acc, *, t_init: float = 50.0, window: float = 1.01, k=ra
     """
     # --- inputs ---------------------------------------------------------------
     x = check_samples(acc, "acc")
-    tt = check_times(t, len(x), "acc", min_samples=3)
-    dt_med = float(np.median(np.diff(tt)))
+    tt = validation.times(t, len(x), what="acc", min_samples=3)
     names = param_names(model)
-    if not np.isfinite(g) or g <= 0:
-        raise ValueError(f"g must be a positive number, got {g!r}")
+    g = validation.positive(g, "g")
     if not (isinstance(samples_per_interval, (int, np.integer)) and samples_per_interval >= 1):
         raise ValueError(f"samples_per_interval must be a positive integer, got {samples_per_interval!r}")
     if not (isinstance(min_intervals, (int, np.integer)) and min_intervals >= 1):
@@ -365,19 +332,8 @@ def static_intervals(t, acc, *, t_init: float = 50.0, window: float = 1.01, k=ra
     if not ks or not all(np.isscalar(v) and np.isfinite(v) and v > 0 for v in ks):
         raise ValueError(f"k must be a non-empty sequence of positive multipliers, got {ks!r}")
 
-    if not np.isfinite(window) or window <= 0:
-        raise ValueError(f"window must be a positive duration in seconds, got {window!r}")
-    w = int(round(window / dt_med))
-    w += 1 - w % 2                                            # nearest odd, rounding up
-    if w < 3:
-        raise ValueError(
-            f"window = {window} s is only {w} sample(s) at {1 / dt_med:.4g} Hz; use at least {3 * dt_med:.3g} s"
-        )
-    if w > len(x):
-        raise ValueError(
-            f"window = {window} s ({w} samples) is longer than the record ({len(x)} samples, "
-            f"{tt[-1] - tt[0]:.4g} s): use a shorter window"
-        )
+    w = validation.window_samples(window, tt)
+    dt_med = float(np.median(np.diff(tt)))
 
     if not np.isfinite(t_init) or t_init <= 0:
         raise ValueError(f"t_init must be a positive duration in seconds, got {t_init!r}")
@@ -418,7 +374,7 @@ def static_intervals(t, acc, *, t_init: float = 50.0, window: float = 1.01, k=ra
             raise ValueError(f"x0 must have {len(names)} entries {names} for model {model!r}, got shape {x0.shape}")
 
     # --- detection, once per k on the same variance ------------------------------
-    vnorm = sliding_variance_norm(x, w)
+    vnorm = sliding_variance_norm(x, window_samples=w)
     costs, counts, rejected, found = {}, {}, {}, {}
     n = int(samples_per_interval)
     for kk in ks:
@@ -459,6 +415,6 @@ def static_intervals(t, acc, *, t_init: float = 50.0, window: float = 1.01, k=ra
     b, means, cal = found[kbest]
     return StaticIntervals(
         bounds=b.astype(np.int64), means=means, k=kbest, threshold=float(kbest * zeta),
-        base_threshold=zeta, window=w, samples_per_interval=n, calibration=cal,
+        base_threshold=zeta, window_samples=w, samples_per_interval=n, calibration=cal,
         costs=costs, counts=counts, rejected=rejected, variance_norm=vnorm,
     )
