@@ -177,11 +177,12 @@ def test_saturated_samples_are_refused():
 
 
 def test_cramer_rao_bound_is_attained_by_monte_carlo():
-    directions = acc.random_directions(12, np.random.default_rng(14))
+    directions = acc.random_directions(12, rng=np.random.default_rng(14))
     truth = np.array([1.01, 0.99, 1.0, 0.1, -0.1, 0.05])
     crb = acc.cramer_rao_bound(directions, noise_std=0.05, params=truth, samples_per_pose=20)
     rng = np.random.default_rng(15)
-    est = [acc.calibrate(acc.simulate_static_poses(truth, 12, 20, 0.05, directions=directions, rng=rng)).params
+    est = [acc.calibrate(acc.simulate_static_poses(truth, n_poses=12, samples_per_pose=20, noise_std=0.05,
+                                                  directions=directions, rng=rng)).params
            for _ in range(200)]
     ratio = np.std(est, axis=0) / np.sqrt(np.diag(crb))
     assert (ratio > 0.8).all() and (ratio < 1.25).all(), ratio
@@ -190,8 +191,8 @@ def test_cramer_rao_bound_is_attained_by_monte_carlo():
 def test_cramer_rao_bound_prefers_spread_poses():
     six = np.vstack([np.eye(3), -np.eye(3)])
     tilted = np.vstack([np.eye(3), -np.eye(3)]) + 0.6
-    good = np.trace(acc.cramer_rao_bound(six, 0.01))
-    bad = np.trace(acc.cramer_rao_bound(tilted, 0.01))
+    good = np.trace(acc.cramer_rao_bound(six, noise_std=0.01))
+    bad = np.trace(acc.cramer_rao_bound(tilted, noise_std=0.01))
     assert good < bad
     with pytest.raises(ValueError, match="unobservable"):
         acc.cramer_rao_bound(six, 0.01, model="lecture")
@@ -214,7 +215,7 @@ def test_specific_force_and_tilt_round_trip():
 
 def test_specific_force_includes_acceleration():
     # Accelerating north at 1 m/s² while level: the accelerometer reads +1 on x.
-    np.testing.assert_allclose(acc.specific_force(np.eye(3), [1.0, 0.0, 0.0]), [1.0, 0.0, -acc.G])
+    np.testing.assert_allclose(acc.specific_force(np.eye(3), a_earth=[1.0, 0.0, 0.0]), [1.0, 0.0, -acc.G])
 
 
 def test_measure_noise_and_bias_statistics():
@@ -243,22 +244,79 @@ def test_rotation_session_sweeps_the_sphere():
     np.testing.assert_allclose(cal.params, [1, 1, 1, 0, 0, 0], atol=5e-3)
 
 
+def _diagonal(scale, b_lecture):
+    """A diagonal calibration with scales ``scale`` and offset ``b'``."""
+    return acc.from_imu_tk(**dict.fromkeys(acc.IMU_TK_KEYS[:6], 0.0), scale=scale, bias=-np.asarray(b_lecture))
+
+
 @pytest.mark.parametrize("model", ["diagonal", "triangular"])
 def test_imu_tk_round_trip(model):
     rng = np.random.default_rng(21)
     truth = [1.01, 0.99, 1.0, 0.2, -0.1, 0.3] if model == "diagonal" else [0.01, -0.02, 0.005, 1.01, 0.99, 1.0, 0.2, -0.1, 0.3]
     cal = acc.calibrate(acc.simulate_static_poses(truth, model=model, n_poses=20, rng=rng), model=model)
     d = acc.to_imu_tk(cal)
-    np.testing.assert_allclose(d["b"], -cal.b)
+    assert set(d) == set(acc.IMU_TK_KEYS)                         # imu_tk's CalibratedTriad, as the gyroscope's
+    np.testing.assert_allclose(d["bias"], -cal.b)
+    assert d["mis_xz"] == d["mis_xy"] == d["mis_yx"] == 0.0       # imu_tk's body frame
     back = acc.from_imu_tk(**d, model=model)
     np.testing.assert_allclose(back.params, cal.params, atol=1e-12)
     x = rng.normal(size=(5, 3))
-    # imu_tk's own formula T K (x - b) gives what we give
-    np.testing.assert_allclose((x - d["b"]) @ (d["T"] @ d["K"]).T, cal.apply(x))
+    # imu_tk's own formula T K (x - b), with its T of the mis_* angles, gives what we give
+    T = np.array([[1, -d["mis_yz"], d["mis_zy"]], [d["mis_xz"], 1, -d["mis_zx"]], [-d["mis_xy"], d["mis_yx"], 1]])
+    np.testing.assert_allclose((x - d["bias"]) @ (T @ np.diag(d["scale"])).T, cal.apply(x))
+
+
+def test_imu_tk_keys_match_the_gyroscope():
+    from mcsensors import gyroscope
+
+    g = gyroscope.to_imu_tk(gyroscope.from_imu_tk(**dict.fromkeys(acc.IMU_TK_KEYS[:6], 0.0),
+                                                  scale=[1.0, 1.0, 1.0], bias=[0.0, 0.0, 0.0]))
+    assert set(g) == set(acc.IMU_TK_KEYS)
+
+
+def test_from_imu_tk_old_matrices_form_warns():
+    with pytest.warns(DeprecationWarning, match="mcsensors: from_imu_tk"):
+        cal = acc.from_imu_tk(np.eye(3), np.diag([1.01, 0.98, 1.02]), [0.3, -0.2, 0.1])
+    assert cal.model == "diagonal"
+    np.testing.assert_allclose(cal.b, [-0.3, 0.2, -0.1])
+    with pytest.warns(DeprecationWarning):
+        cal = acc.from_imu_tk(T=np.eye(3), K=np.eye(3), b=np.zeros(3), target_norm=1.0)
+    assert cal.target_norm == 1.0
+    with pytest.raises(TypeError, match="imu_tk's keys"):
+        acc.from_imu_tk(mis_yz=0.0, scale=[1, 1, 1], bias=[0, 0, 0])
+
+
+def test_imu_tk_file_round_trip(tmp_path):
+    from mcsensors import export
+
+    rng = np.random.default_rng(23)
+    truth = [0.01, -0.02, 0.005, 1.01, 0.99, 1.0, 0.2, -0.1, 0.3]
+    cal = acc.calibrate(acc.simulate_static_poses(truth, model="triangular", n_poses=20, rng=rng), model="triangular")
+    path = tmp_path / "test_imu_acc.calib"
+    acc.write_imu_tk(cal, path)
+    # imu_tk's CalibratedTriad_::save layout: 3 rows of T, blank, 3 rows of K, blank, 3 rows of b
+    blocks = path.read_text().strip("\n").split("\n\n")
+    assert [len(b.splitlines()) for b in blocks] == [3, 3, 3]
+    T = np.array(blocks[0].split(), float).reshape(3, 3)
+    np.testing.assert_allclose(T, cal.T, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(np.array(blocks[2].split(), float), -cal.b, rtol=1e-15)
+    back = export.read_imu_tk(path, kind="acc", target_norm=9.8)
+    assert back.model == "triangular"
+    np.testing.assert_array_equal(back.params, cal.params)      # written at full precision
+    x = rng.normal(size=(4, 3))
+    np.testing.assert_allclose(back.apply(x), cal.apply(x), rtol=1e-15)
+    # what imu_tk itself writes (Eigen's 6 significant digits) loads too
+    path.write_text("       1 -0.01  0.02\n       0        1 -0.005\n       0        0        1\n\n"
+                    "1.01    0    0\n   0 0.99    0\n   0    0    1\n\n-0.2\n 0.1\n-0.3\n\n")
+    back = acc.read_imu_tk(path)
+    np.testing.assert_allclose(back.params, [0.01, 0.02, 0.005, 1.01, 0.99, 1.0, 0.2, -0.1, 0.3])
+    path.write_text("1 2 3\n")
+    with pytest.raises(ValueError, match="holds 3 numbers"):
+        acc.read_imu_tk(path)
 
 
 def test_flight_stack_parameters_round_trip_and_signs():
-    cal = acc.from_imu_tk(np.eye(3), np.diag([1.01, 0.98, 1.02]), [0.3, -0.2, 0.1])
+    cal = _diagonal([1.01, 0.98, 1.02], [-0.3, 0.2, -0.1])
     raw = np.array([[0.5, 0.5, -9.0]])
     for to, back, off, scl in [(acc.to_px4, acc.from_px4, "CAL_ACC0_XOFF", "CAL_ACC0_XSCALE"),
                                (acc.to_ardupilot, acc.from_ardupilot, "INS_ACCOFFS_X", "INS_ACCSCAL_X")]:
@@ -270,12 +328,47 @@ def test_flight_stack_parameters_round_trip_and_signs():
     assert "INS_ACC3SCAL_Z" in acc.to_ardupilot(cal, instance=2)
 
 
+# The names of the flight stacks' parameter references (PX4 parameter reference, ArduPilot Copter).
+DOCUMENTED = {"px4": {"CAL_ACC0_XOFF", "CAL_ACC0_XSCALE"}, "ardupilot": {"INS_ACCOFFS_X", "INS_ACCSCAL_X"}}
+
+
+@pytest.mark.parametrize("instance", [0, 1, 2])
+def test_flight_stack_round_trip_uses_documented_names(instance):
+    from mcsensors import export
+
+    cal = _diagonal([1.01, 0.98, 1.02], [-0.3, 0.2, -0.1])
+    px4 = acc.to_px4(cal, instance=instance)
+    ap = acc.to_ardupilot(cal, instance=instance)
+    assert set(px4) == {n for v in export.px4_names("accel", instance).values() for n in v}
+    assert set(ap) == {n for v in export.ardupilot_names("accel", instance).values() for n in v}
+    if instance == 0:
+        assert DOCUMENTED["px4"] <= set(px4) and DOCUMENTED["ardupilot"] <= set(ap)
+    for back, p in ((acc.from_px4, px4), (acc.from_ardupilot, ap)):
+        got = back(p, instance=instance)
+        np.testing.assert_allclose(got.params, cal.params)
+        assert got.target_norm == acc.G
+
+
+def test_exporters_old_positional_instance_warns():
+    cal = _diagonal([1.0, 1.0, 1.0], [0.1, 0.0, 0.0])
+    with pytest.warns(DeprecationWarning, match="instance=1"):
+        p = acc.to_px4(cal, 1)
+    assert "CAL_ACC1_XOFF" in p
+    with pytest.warns(DeprecationWarning):
+        assert "INS_ACC2OFFS_X" in acc.to_ardupilot(cal, 1)
+    with pytest.warns(DeprecationWarning):
+        acc.from_px4(p, 1)
+
+
 def test_flight_stacks_refuse_misalignment():
-    cal = acc.from_imu_tk(np.triu(np.full((3, 3), 0.01), 1) + np.eye(3), np.eye(3), np.zeros(3))
+    cal = acc.from_imu_tk(mis_yz=0.01, mis_zy=0.01, mis_zx=0.01, mis_xz=0.0, mis_xy=0.0, mis_yx=0.0,
+                          scale=[1.0, 1.0, 1.0], bias=[0.0, 0.0, 0.0])
     with pytest.raises(ValueError, match="misalignment"):
         acc.to_px4(cal)
     with pytest.raises(ValueError, match="missing"):
         acc.from_px4({"CAL_ACC0_XOFF": 0.0})
+    with pytest.raises(ValueError, match="instances"):
+        acc.to_px4(_diagonal([1, 1, 1], [0, 0, 0]), instance=4)
 
 
 def test_to_dict_is_json_safe_and_round_trips():
@@ -307,6 +400,117 @@ def test_from_ardupilot_on_the_real_logs_parameters():
         # the lecture's T K (a' + b') is ArduPilot's (a' - OFFS) * SCAL
         raw = np.array([[0.3, -0.5, -9.2]])
         np.testing.assert_allclose(cal.apply(raw), (raw - off) * scl)
-    assert acc.from_ardupilot(log.params, 1).b[2] == pytest.approx(-1.2784321)   # IMU2's large z offset
+    assert acc.from_ardupilot(log.params, instance=1).b[2] == pytest.approx(-1.2784321)   # IMU2's large z offset
     with pytest.raises(ValueError, match="instances"):
         acc.from_ardupilot(log.params, instance=3)
+
+
+# ---- the shared result shape (issue 20) -------------------------------------------------------
+
+def _fit(model="diagonal", seed=30):
+    truth = [1.02, 0.99, 1.0, 0.1, 0.0, -0.1] if model == "diagonal" else [0.01, -0.02, 0.005, 1.02, 0.99, 1.0, 0.1, 0.0, -0.1]
+    raw = acc.simulate_static_poses(truth, model=model, n_poses=20, samples_per_pose=30, rng=np.random.default_rng(seed))
+    return raw, acc.calibrate(raw, model=model)
+
+
+def test_result_is_a_fit_result_with_a_short_repr():
+    from mcsensors.results import FitResult
+
+    raw, cal = _fit(seed=31)
+    assert isinstance(cal, FitResult)
+    assert cal.converged and cal.passed and cal.message == ""
+    assert len(repr(cal)) <= 300 and "model='diagonal'" in repr(cal)
+    assert cal.names == ("s_x", "s_y", "s_z", "b_x", "b_y", "b_z")
+    np.testing.assert_allclose(cal.A, cal.T @ cal.K)
+    np.testing.assert_allclose(cal.apply(raw), (raw + cal.b) @ cal.A.T)
+    assert cal.rms == pytest.approx(np.sqrt(np.mean(cal.residuals ** 2)))
+
+
+def test_param_names_is_a_deprecated_alias():
+    _, cal = _fit(seed=32)
+    with pytest.warns(DeprecationWarning, match="use TriaxialCalibration.names"):
+        assert cal.param_names == cal.names
+    from mcsensors.triaxial import TriaxialCalibration
+
+    with pytest.warns(DeprecationWarning, match=r"names="):
+        old = TriaxialCalibration(model="diagonal", params=cal.params, param_names=cal.names)
+    assert old.names == cal.names
+
+
+def test_to_dict_keeps_the_old_keys_and_loads_old_dicts():
+    from mcsensors.triaxial import TriaxialCalibration
+
+    raw, cal = _fit("triangular", seed=33)
+    d = cal.to_dict()
+    old_keys = {"model", "params", "std", "target_norm", "rms", "cost_before", "cost_after", "unobservable"}
+    assert old_keys <= set(d) and d["type"] == "TriaxialCalibration" and d["converged"] is True
+    back = TriaxialCalibration.from_dict(d)
+    np.testing.assert_allclose(back.apply(raw), cal.apply(raw))
+    assert back.names == cal.names and back.model == "triangular"
+    # a dict saved before the change (no type, version, converged; params in any order)
+    old = {k: d[k] for k in old_keys}
+    old["params"] = dict(reversed(list(d["params"].items())))
+    back = TriaxialCalibration.from_dict(old)
+    np.testing.assert_allclose(back.params, cal.params)
+    with pytest.raises(ValueError, match="needs parameter 'b_z'"):
+        TriaxialCalibration.from_dict({**old, "params": {k: v for k, v in d["params"].items() if k != "b_z"}})
+
+
+def test_h_a_infers_the_model_from_the_parameters():
+    raw, cal = _fit(seed=34)
+    np.testing.assert_allclose(acc.h_a(cal.params, raw), cal.apply(raw))   # 6 parameters: diagonal
+    np.testing.assert_allclose(acc.h_a(cal, raw), cal.apply(raw))          # a result: its model
+    theta = np.r_[0.01, -0.02, 0.03, cal.params]
+    np.testing.assert_array_equal(acc.h_a(theta, raw), acc.h_a(theta, raw, model="lecture"))
+    from mcsensors.triaxial import model_matrices
+
+    np.testing.assert_array_equal(model_matrices(cal.params)[1], cal.K)
+    with pytest.raises(ValueError, match="cannot tell the model"):
+        acc.h_a(np.ones(7), raw)
+    with pytest.warns(DeprecationWarning, match="model='diagonal'"):
+        acc.h_a(cal.params, raw, "diagonal")
+
+
+def test_fit_that_does_not_converge_warns_and_says_so(monkeypatch):
+    from mcsensors import optimize
+    from mcsensors.optimize import ConvergenceWarning
+
+    raw = acc.simulate_static_poses([1.02, 0.99, 1.0, 0.1, 0.0, -0.1], rng=np.random.default_rng(35))
+    original = optimize.levenberg_marquardt
+    monkeypatch.setattr(optimize, "levenberg_marquardt", lambda *a, **k: original(*a, **{**k, "max_iter": 1}))
+    with pytest.warns(ConvergenceWarning, match="accelerometer samples"):
+        cal = acc.calibrate(raw)
+    assert not cal.converged and not cal.passed
+    assert "without converging" in cal.message and "NOT converged" in repr(cal)
+
+
+def test_minpack_gives_the_same_fit_and_converges():
+    from mcsensors.triaxial import fit_norm
+
+    raw, cal = _fit(seed=36)
+    mp = fit_norm(raw, 9.8, solver="minpack", what="accelerometer samples")
+    assert mp.converged
+    np.testing.assert_allclose(mp.params, cal.params, atol=1e-9)
+    with pytest.raises(ValueError, match="unknown solver"):
+        fit_norm(raw, 9.8, solver="ceres")
+    with pytest.warns(DeprecationWarning, match="model='diagonal'"):
+        fit_norm(raw, 9.8, "diagonal")
+
+
+def test_old_positional_options_warn_and_still_work():
+    raw, cal = _fit(seed=37)
+    with pytest.warns(DeprecationWarning, match=r"calibrate\(samples, g=9.8, model='diagonal'\)"):
+        old = acc.calibrate(raw, 9.8, "diagonal")
+    np.testing.assert_array_equal(old.params, cal.params)
+    np.testing.assert_array_equal(acc.calibrate(raw, target_norm=9.8).params, cal.params)
+    with pytest.warns(DeprecationWarning, match="rng="):
+        u = acc.random_directions(3, np.random.default_rng(0))
+    np.testing.assert_array_equal(u, acc.random_directions(3, rng=np.random.default_rng(0)))
+    with pytest.warns(DeprecationWarning):
+        acc.simulate_static_poses([1, 1, 1, 0, 0, 0], 6, 2, rng=np.random.default_rng(0))
+    with pytest.warns(DeprecationWarning):
+        acc.specific_force(np.eye(3), [0.0, 0.0, 0.0])
+    with pytest.warns(DeprecationWarning):
+        acc.simulate_pose_session([1, 1, 1, 0, 0, 0], 2, t_init=1.0, rng=np.random.default_rng(0))
+    with pytest.raises(ValueError, match="rng must be a numpy.random.Generator"):
+        acc.random_directions(3, rng=0)
