@@ -35,7 +35,7 @@ import numpy as np
 
 from . import validation
 from ._compat import deprecated_alias, keyword_only, warn_deprecated
-from .optimize import solve
+from .optimize import ConvergenceWarning, solve
 from .results import FitResult, free_covariance, normalised_singular_values, parameter_table
 
 __all__ = [
@@ -508,7 +508,8 @@ def fit_norm(samples, target_norm: float, *, model: str = "diagonal", x0=None,
                 else (lambda q: _norm_jacobian(full(q), *args)[:, free]))
     fitted = f"the fit of the {what}"
     # Today's options of both solvers, passed explicitly, so results stay what they were.
-    sol = solve(residual, jacobian, p0[free], solver=solver, what=fitted, lm={},
+    # warn=False: a fit that also fails the coverage checks below raises instead, and one warning is enough.
+    sol = solve(residual, jacobian, p0[free], solver=solver, what=fitted, lm={}, warn=False,
                 minpack=dict(x_scale="jac", xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=200 * len(p0)))
     params = full(sol.x)
     h_fit = _model(params, x, model)[0]
@@ -551,9 +552,11 @@ def fit_norm(samples, target_norm: float, *, model: str = "diagonal", x0=None,
             UnobservableWarning,
             stacklevel=3,
         )
-    message = "" if sol.converged else (
-        f"{fitted}: {sol.solver} stopped after {sol.nfev} evaluations without converging "
-        f"({sol.message}); check the data or start from a better x0")
+    message = ""
+    if not sol.converged:
+        message = (f"{fitted}: {sol.solver} stopped after {sol.nfev} evaluations without converging "
+                   f"({sol.message}); check the data or start from a better x0")
+        warnings.warn(message, ConvergenceWarning, stacklevel=3)
     T, K, b = _matrices(params, model)
     return TriaxialCalibration(
         model=model, params=params, names=names, T=T, K=K, b=b,
