@@ -72,14 +72,15 @@ def test_recovers_ground_truth(seed):
         assert cal.add_pose(x) == face
     assert cal.missing == () and len(cal) == 6
     res = cal.solve()
-    assert res.ok and res.reason == ""
+    assert res.passed and res.message == ""
     assert res.faces == sixpos.FACES
     np.testing.assert_allclose(res.closed_form, truth, atol=5e-3)
     np.testing.assert_allclose(res.calibration.params, truth, atol=5e-3)
-    # the fitness is the radial noise variance, about 0.02**2
-    assert res.fitness == pytest.approx(0.02 ** 2, rel=0.2)
-    assert res.fitness == pytest.approx(res.calibration.cost_after / (6 * 200))
-    assert res.threshold == 0.1
+    # the fitness is the RMS radial noise, about 0.02
+    assert res.fitness == pytest.approx(0.02, rel=0.1)
+    assert res.fitness == pytest.approx(np.sqrt(res.calibration.cost_after / (6 * 200)))
+    assert res.fitness == pytest.approx(res.calibration.rms)
+    assert res.max_fitness == pytest.approx(np.sqrt(0.1))
 
 
 def test_closed_form_formula():
@@ -99,7 +100,7 @@ def test_refinement_absorbs_tilted_poses():
     for x in six(rng, tilt=np.deg2rad(12), n=400, noise=0.005).values():
         cal.add_pose(x)
     res = cal.solve()
-    assert res.ok
+    assert res.passed
     err_cf = np.abs(res.closed_form - TRUTH).max()
     err_lm = np.abs(res.calibration.params - TRUTH).max()
     assert err_lm < 0.5 * err_cf, (err_lm, err_cf)
@@ -145,8 +146,8 @@ def test_too_few_poses_names_the_missing_faces():
     for face in ("level", "left side", "nose down", "upside down"):
         cal.add_pose(pose(face, rng))
     res = cal.solve()
-    assert not res.ok and res.calibration is None and np.isnan(res.fitness)
-    assert "4 of the six poses" in res.reason and "missing: right side, nose up" in res.reason
+    assert not res.passed and res.calibration is None and np.isnan(res.fitness)
+    assert "4 of the six poses" in res.message and "missing: right side, nose up" in res.message
 
 
 def test_a_face_twice_fails_and_can_be_removed():
@@ -159,19 +160,19 @@ def test_a_face_twice_fails_and_can_be_removed():
     # accepted, and the six poses lack 'upside down'
     cal.remove_pose("level")
     cal.add_pose(accelerometer.simulate_static_poses(
-        TRUTH, 1, 200, 0.02, directions=[[np.sin(0.45), 0, -np.cos(0.45)]], rng=rng))
+        TRUTH, n_poses=1, samples_per_pose=200, noise_std=0.02, directions=[[np.sin(0.45), 0, -np.cos(0.45)]], rng=rng))
     cal.add_pose(accelerometer.simulate_static_poses(
-        TRUTH, 1, 200, 0.02, directions=[[-np.sin(0.45), 0, -np.cos(0.45)]], rng=rng))
+        TRUTH, n_poses=1, samples_per_pose=200, noise_std=0.02, directions=[[-np.sin(0.45), 0, -np.cos(0.45)]], rng=rng))
     assert cal.faces.count("level") == 2
     res = cal.solve()
-    assert not res.ok
-    assert "missing: upside down" in res.reason and "level (2 times)" in res.reason
+    assert not res.passed
+    assert "missing: upside down" in res.message and "level (2 times)" in res.message
     with pytest.raises(ValueError, match="exactly once|missing"):
         cal.closed_form()
     cal.remove_pose("level")
     cal.add_pose(pose("level", rng))
     cal.add_pose(pose("upside down", rng))
-    assert cal.solve().ok
+    assert cal.solve().passed
 
 
 def test_huge_noise_fails_on_fitness():
@@ -180,14 +181,14 @@ def test_huge_noise_fails_on_fitness():
     for x in six(rng, noise=0.5).values():
         cal.add_pose(x)
     res = cal.solve()
-    assert not res.ok and res.fitness > 0.1
-    assert "fitness" in res.reason and "exceeds the threshold 0.1" in res.reason
+    assert not res.passed and res.fitness > np.sqrt(0.1)
+    assert "fitness" in res.message and "exceeds max_fitness 0.316 m/s²" in res.message
     assert res.calibration is not None                       # the fit is there to inspect
     # the threshold is the user's to set
-    loose = sixpos.SixPositionCalibration(max_std=2.0, fitness_threshold=1.0)
+    loose = sixpos.SixPositionCalibration(max_std=2.0, max_fitness=1.0)
     for f in sixpos.FACES:
         loose.add_pose(pose(f, rng, noise=0.5))
-    assert loose.solve().ok
+    assert loose.solve().passed
 
 
 def test_a_disturbed_pose_fails_on_plausibility():
@@ -198,8 +199,8 @@ def test_a_disturbed_pose_fails_on_plausibility():
             x = x - [0, 0, 4.0]                              # recorded while still being lowered
         cal.add_pose(x)
     res = cal.solve()
-    assert not res.ok
-    assert "s_z" in res.reason and "outside [0.8, 1.2]" in res.reason
+    assert not res.passed
+    assert "s_z" in res.message and "outside [0.8, 1.2]" in res.message
 
 
 def test_remove_pose_errors():
@@ -211,8 +212,52 @@ def test_remove_pose_errors():
 
 
 @pytest.mark.parametrize("kwargs, match", [({"g": 0}, "g must"), ({"max_std": -1}, "max_std"),
-                                           ({"fitness_threshold": 0}, "fitness_threshold"),
+                                           ({"max_fitness": 0}, "max_fitness"),
                                            ({"scale_range": (1.2, 0.8)}, "scale_range")])
 def test_constructor_validates(kwargs, match):
     with pytest.raises(ValueError, match=match):
         sixpos.SixPositionCalibration(**kwargs)
+
+
+# --- the shared result shape and the old spellings (issue 20) -------------------------------------
+
+def test_result_has_a_short_repr_and_the_old_names_warn():
+    rng = np.random.default_rng(20)
+    cal = sixpos.SixPositionCalibration()
+    for x in six(rng).values():
+        cal.add_pose(x)
+    res = cal.solve()
+    assert len(repr(res)) <= 300 and repr(res).startswith("SixPositionResult(passed=True")
+    with pytest.warns(DeprecationWarning, match="SixPositionResult.passed"):
+        assert res.ok is True
+    with pytest.warns(DeprecationWarning, match="SixPositionResult.message"):
+        assert res.reason == ""
+    with pytest.warns(DeprecationWarning, match="max_fitness"):
+        assert res.threshold == pytest.approx(0.1)
+    with pytest.warns(DeprecationWarning, match="max_fitness"):
+        assert cal.fitness_threshold == pytest.approx(0.1)
+
+
+@pytest.mark.parametrize("noise, ms", [(0.5, 1.0), (0.3, 0.1), (0.33, 0.1), (0.02, 0.001)])
+def test_old_fitness_threshold_gives_the_same_decisions(noise, ms):
+    rng = np.random.default_rng(21)
+    poses = {f: pose(f, rng, noise=noise) for f in sixpos.FACES}
+    with pytest.warns(DeprecationWarning, match="fitness_threshold"):
+        old = sixpos.SixPositionCalibration(max_std=2.0, fitness_threshold=ms)
+    new = sixpos.SixPositionCalibration(max_std=2.0, max_fitness=np.sqrt(ms))
+    for x in poses.values():
+        old.add_pose(x)
+        new.add_pose(x)
+    a, b = old.solve(), new.solve()
+    assert a.passed == b.passed
+    assert a.passed == (a.fitness ** 2 <= ms)                 # the mean-square rule of before
+    with pytest.raises(TypeError, match="only max_fitness"), pytest.warns(DeprecationWarning):
+        sixpos.SixPositionCalibration(fitness_threshold=0.1, max_fitness=0.5)
+
+
+def test_old_positional_g_warns():
+    with pytest.warns(DeprecationWarning, match="g=9.81"):
+        cal = sixpos.SixPositionCalibration(9.81)
+    assert cal.g == 9.81
+    with pytest.warns(DeprecationWarning, match="g=9.8"):
+        assert sixpos.face_down([0, 0, -9.8], 9.8) == "level"
