@@ -6,6 +6,7 @@ import pytest
 from mcsensors import accelerometer, datasets, static
 
 FS = 100.0
+G_XSENS = 9.81744        # imu_tk's Xsens demo gravity, the default of static_intervals before issue 20
 TRUTH = np.array([1.03, 0.97, 1.01, 0.15, -0.25, 0.1])  # s_x s_y s_z b'_x b'_y b'_z
 
 
@@ -28,7 +29,7 @@ def make_series(rng, n_poses=15, t_init=20.0, noise=0.02, burst_every=4):
     """
     g = accelerometer.G
     T, K, b = np.eye(3), np.diag(TRUTH[:3]), TRUTH[3:]
-    u = accelerometer.random_directions(n_poses, rng)
+    u = accelerometer.random_directions(n_poses, rng=rng)
     u[0] = [0, 0, -1]                                        # starts level
     raw_of = lambda a: a @ np.linalg.inv(T @ K).T - b        # noqa: E731
     pieces, segments, n = [], [], 0
@@ -86,7 +87,7 @@ def _naive(x, w, ddof=1):
 def test_sliding_variance_equals_naive_reference(offset, w):
     rng = np.random.default_rng(3)
     x = offset + rng.normal(0, 2.0, (60, 3)).cumsum(axis=0)
-    got = static.sliding_variance_norm(x, w)
+    got = static.sliding_variance_norm(x, window_samples=w)
     want = _naive(x, w)
     np.testing.assert_array_equal(np.isnan(got), np.isnan(want))
     np.testing.assert_allclose(got[~np.isnan(got)], want[~np.isnan(want)], rtol=1e-9)
@@ -96,7 +97,7 @@ def test_sliding_variance_equals_naive_reference(offset, w):
 def test_sliding_variance_ddof0_and_whole_record_window():
     rng = np.random.default_rng(4)
     x = rng.normal(size=(9, 3))
-    got = static.sliding_variance_norm(x, 9, ddof=0)
+    got = static.sliding_variance_norm(x, window_samples=9, ddof=0)
     assert np.isnan(got[[0, 1, 2, 3, 5, 6, 7, 8]]).all()
     assert got[4] == pytest.approx(np.linalg.norm(np.var(x, axis=0)))
 
@@ -105,16 +106,16 @@ def test_sliding_variance_ddof0_and_whole_record_window():
                                            (99, "longer than the record")])
 def test_sliding_variance_bad_window(window, match):
     with pytest.raises(ValueError, match=match):
-        static.sliding_variance_norm(np.zeros((20, 3)), window)
+        static.sliding_variance_norm(np.zeros((20, 3)), window_samples=window)
 
 
 def test_sliding_variance_bad_samples():
     with pytest.raises(ValueError, match="shape"):
-        static.sliding_variance_norm(np.zeros((3, 20)), 3)
+        static.sliding_variance_norm(np.zeros((3, 20)), window_samples=3)
     x = np.zeros((20, 3))
     x[5, 1] = np.nan
     with pytest.raises(ValueError, match="NaN"):
-        static.sliding_variance_norm(x, 3)
+        static.sliding_variance_norm(x, window_samples=3)
 
 
 # --- static_intervals on synthetic data with known segments ------------------------
@@ -122,8 +123,8 @@ def test_sliding_variance_bad_samples():
 def test_finds_exactly_the_still_segments(series):
     t, x, segments = series
     found = static.static_intervals(t, x, t_init=20.0, g=accelerometer.G)
-    h = found.window // 2
-    assert found.window == 101
+    h = found.window_samples // 2
+    assert found.window_samples == 101
     assert len(found) == len(segments)
     # every sample of an interval is the centre of a quiet window: [start + h, stop - h)
     expected = segments + [h, -h]
@@ -304,10 +305,10 @@ def test_error_too_few_intervals_says_how_many(small):
 # --- the real recording ------------------------------------------------------------
 
 def test_xsens_recording(xsens):
-    found = static.static_intervals(xsens.t, xsens.acc)      # raw counts, default start
-    assert found.window == 101
+    found = static.static_intervals(xsens.t, xsens.acc, g=G_XSENS)      # raw counts, default start
+    assert found.window_samples == 101
     assert 30 <= len(found) <= 45
-    assert found.bounds[0, 0] == found.window // 2            # the initial still period is the first
+    assert found.bounds[0, 0] == found.window_samples // 2            # the initial still period is the first
     assert found.bounds[0, 1] > 49 * FS
     rms = float(np.sqrt(np.mean(found.calibration.residuals ** 2)))
     assert rms < 0.1                                          # measured: 0.033 m/s²
@@ -325,7 +326,23 @@ def test_xsens_with_imu_tk_start(xsens):
     init = xsens.t < xsens.t[0] + 50.0
     sigma = np.linalg.norm(xsens.acc[init].mean(axis=0) - 32768.0)  # counts per g, roughly
     x0 = np.r_[np.full(3, 9.81744 / sigma), np.full(3, -32768.0)]
-    a = static.static_intervals(xsens.t, xsens.acc, x0=x0)
-    b = static.static_intervals(xsens.t, xsens.acc)
+    a = static.static_intervals(xsens.t, xsens.acc, g=G_XSENS, x0=x0)
+    b = static.static_intervals(xsens.t, xsens.acc, g=G_XSENS)
     assert a.k == b.k
     np.testing.assert_allclose(a.calibration.params, b.calibration.params, rtol=1e-6)
+
+
+# --- issue 20: names, defaults, old spellings ------------------------------------------------------
+
+def test_window_samples_and_the_old_spellings():
+    rng = np.random.default_rng(40)
+    t, x, segments = make_series(rng)
+    found = static.static_intervals(t, x, t_init=20.0)
+    assert found.calibration.target_norm == accelerometer.G == 9.8      # the default g is the lecture's now
+    with pytest.warns(DeprecationWarning, match="StaticIntervals.window_samples"):
+        assert found.window == found.window_samples == 101
+    assert len(repr(found)) <= 300 and "window_samples=101" in repr(found)
+    with pytest.warns(DeprecationWarning, match="window_samples=101"):
+        old = static.sliding_variance_norm(x, 101)
+    np.testing.assert_array_equal(old, found.variance_norm)
+    assert static.check_times is __import__("mcsensors.validation").validation.times
