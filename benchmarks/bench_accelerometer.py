@@ -49,12 +49,13 @@ def speed(sizes):
 def efficiency(runs, model):
     rng = np.random.default_rng(1)
     truth = TRUTH if model == "diagonal" else np.r_[0.004, -0.009, 0.02, TRUTH]
-    directions = acc.random_directions(12, np.random.default_rng(2))
+    directions = acc.random_directions(12, rng=np.random.default_rng(2))
     per_pose, sigma = 20, 0.05
-    crb = acc.cramer_rao_bound(directions, sigma, params=truth, model=model, samples_per_pose=per_pose)
+    crb = acc.cramer_rao_bound(directions, noise_std=sigma, params=truth, model=model, samples_per_pose=per_pose)
     ours, base = [], []
     for _ in range(runs):
-        raw = acc.simulate_static_poses(truth, 12, per_pose, sigma, model=model, directions=directions, rng=rng)
+        raw = acc.simulate_static_poses(truth, n_poses=12, samples_per_pose=per_pose, noise_std=sigma, model=model,
+                                        directions=directions, rng=rng)
         ours.append(acc.calibrate(raw, model=model).params - truth)
         if model == "diagonal":
             base.append(baseline(raw) - truth)

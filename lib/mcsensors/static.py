@@ -34,8 +34,15 @@ from .triaxial import TriaxialCalibration, check_samples, param_names
 
 __all__ = ["StaticIntervals", "sliding_variance_norm", "static_intervals", "initial_count"]
 
-#: The time-stamp check, :func:`mcsensors.validation.times` (kept importable here).
-check_times = validation.times
+def check_times(t, n: int, what: str = "samples", *, regular: bool = True, min_samples: int = 2) -> np.ndarray:
+    """The time-stamp check, :func:`mcsensors.validation.times`, with ``what`` positional as before.
+
+    Examples
+    --------
+    >>> check_times([0.0, 0.01, 0.02], 3).tolist()
+    [0.0, 0.01, 0.02]
+    """
+    return validation.times(t, n, what=what, regular=regular, min_samples=min_samples)
 
 
 @keyword_only(1)

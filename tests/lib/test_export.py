@@ -27,14 +27,19 @@ def test_documented_names_are_in_the_tables():
     assert DOCUMENTED <= _all_names()
 
 
-def test_accelerometer_names_are_today_s():
+def _diagonal_acc(scale=(1.01, 1.0, 0.99), b=(0.1, -0.2, 0.3)):
+    return accelerometer.from_imu_tk(**dict.fromkeys(accelerometer.IMU_TK_KEYS[:6], 0.0), scale=list(scale),
+                                     bias=[-v for v in b])
+
+
+def test_accelerometer_exporters_use_the_tables():
+    cal = _diagonal_acc()
     for i in range(3):
-        px4 = px4_names("accel", i)
-        assert px4["OFF"] + px4["SCALE"] == [accelerometer._PX4.format(i=i, ax=ax, what=w)
-                                            for w in ("OFF", "SCALE") for ax in "XYZ"]
-        ap = ardupilot_names("accel", i)
-        assert ap["OFFS"] == [accelerometer._AP_OFF[i].format(ax=ax) for ax in "XYZ"]
-        assert ap["SCAL"] == [accelerometer._AP_SCL[i].format(ax=ax) for ax in "XYZ"]
+        px4, ap = px4_names("accel", i), ardupilot_names("accel", i)
+        assert list(accelerometer.to_px4(cal, instance=i)) == [n for pair in zip(px4["OFF"], px4["SCALE"]) for n in pair]
+        assert list(accelerometer.to_ardupilot(cal, instance=i)) == [n for pair in zip(ap["OFFS"], ap["SCAL"])
+                                                                     for n in pair]
+    assert accelerometer.to_px4(cal, instance=3)["CAL_ACC3_ZSCALE"] == 0.99
 
 
 def test_compass_names_are_today_s():
@@ -61,10 +66,48 @@ def test_bad_sensor_and_instance():
 
 
 def test_offsets_scales_is_the_accelerometer_helper():
-    cal = accelerometer.from_imu_tk(np.eye(3), np.diag([1.01, 1.0, 0.99]), [0.1, -0.2, 0.3])
-    for a, b in zip(offsets_scales(cal.T, cal.K, cal.b, "PX4"), accelerometer._offsets_scales(cal, "PX4")):
-        assert np.array_equal(a, b)
+    cal = _diagonal_acc()
+    off, scl = offsets_scales(cal.T, cal.K, cal.b, "PX4")
+    assert off.tolist() == [-0.1, 0.2, -0.3] and scl.tolist() == [1.01, 1.0, 0.99]
+    p = accelerometer.to_px4(cal)
+    assert [p[n] for n in px4_names("accel")["OFF"]] == off.tolist()
     T = np.eye(3)
     T[0, 1] = 0.01
     with pytest.raises(ValueError, match=r"PX4 stores offsets and scales only.*model='diagonal'"):
         offsets_scales(T, cal.K, cal.b, "PX4")
+
+
+# ---- imu_tk files ------------------------------------------------------------------------------
+
+def test_imu_tk_file_round_trip_for_both_sensors(tmp_path):
+    from mcsensors import gyroscope
+    from mcsensors.export import read_imu_tk, write_imu_tk
+
+    d = {"mis_yz": 0.01, "mis_zy": -0.02, "mis_zx": 0.015, "mis_xz": 0.005, "mis_xy": -0.01, "mis_yx": 0.02,
+         "scale": np.array([1e-3, 2e-3, 1e-3]), "bias": np.array([5.0, -3.0, 1.0])}
+    gyro = gyroscope.from_imu_tk(**d)
+    write_imu_tk(gyro, tmp_path / "test_imu_gyro.calib")
+    back = read_imu_tk(tmp_path / "test_imu_gyro.calib", kind="gyro")
+    assert type(back) is type(gyro)
+    np.testing.assert_array_equal(back.params, gyro.params)
+    write_imu_tk(d, tmp_path / "dict.calib")                       # the to_imu_tk dict itself
+    assert (tmp_path / "dict.calib").read_text() == (tmp_path / "test_imu_gyro.calib").read_text()
+    acc = _diagonal_acc()
+    write_imu_tk(acc, tmp_path / "test_imu_acc.calib")
+    back = read_imu_tk(tmp_path / "test_imu_acc.calib", kind="acc")
+    assert back.model == "diagonal" and np.array_equal(back.params, acc.params)
+
+
+def test_read_imu_tk_errors(tmp_path):
+    from mcsensors.export import read_imu_tk
+
+    with pytest.raises(ValueError, match="unknown kind 'mag'"):
+        read_imu_tk(tmp_path / "x.calib", kind="mag")
+    with pytest.raises(FileNotFoundError, match="does not exist"):
+        read_imu_tk(tmp_path / "x.calib")
+    (tmp_path / "x.calib").write_text("1 0 0 0 1 0 0 0 1\n\n1 0 0 0 1 0 0 0 1\n\nnan 0 x\n")
+    with pytest.raises(ValueError, match="other than numbers"):
+        read_imu_tk(tmp_path / "x.calib")
+    (tmp_path / "x.calib").write_text("2 0 0 0 1 0 0 0 1\n\n1 0 0 0 1 0 0 0 1\n\n0 0 0\n")
+    with pytest.raises(ValueError, match="unit diagonal"):
+        read_imu_tk(tmp_path / "x.calib")

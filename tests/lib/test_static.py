@@ -345,4 +345,4 @@ def test_window_samples_and_the_old_spellings():
     with pytest.warns(DeprecationWarning, match="window_samples=101"):
         old = static.sliding_variance_norm(x, 101)
     np.testing.assert_array_equal(old, found.variance_norm)
-    assert static.check_times is __import__("mcsensors.validation").validation.times
+    assert static.check_times([0.0, 0.1, 0.2], 3, "acc").tolist() == [0.0, 0.1, 0.2]   # what positional, as before
