@@ -116,8 +116,8 @@ def infer_model(params, model: str | None = None):
         n = np.shape(params)[0] if np.ndim(params) == 1 else None
         if n not in _MODEL_OF_SIZE:
             raise ValueError(
-                f"cannot tell the model from {np.shape(params)} parameters: pass model= "
-                f"({', '.join(f'{k} for {v!r}' for v, k in _MODEL_OF_SIZE.items())}, or 'triangular')")
+                f"cannot tell the model from parameters of shape {np.shape(params)}: 6 are 'diagonal' and "
+                "9 'lecture'; pass model= (e.g. model='triangular')")
         model = _MODEL_OF_SIZE[n]
     return params, model
 
