@@ -28,11 +28,17 @@ one-state Kalman filter).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import functools
+from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
 
-from . import noise
+from . import noise, validation
+from ._compat import deprecated_alias, keyword_only, warn_deprecated
+from .constants import G0
+from .results import FitResult
+from .ultrasonic import _values
 
 __all__ = [
     "P0", "T0", "LAPSE", "G0", "R_AIR", "H_TROPOPAUSE",
@@ -44,30 +50,44 @@ __all__ = [
 
 #: ISA sea-level pressure (Pa), temperature (K), lapse rate (K/m).
 P0, T0, LAPSE = 101325.0, 288.15, 0.0065
-#: Standard gravity (m/s²) and the specific gas constant of dry air (J/(kg K)).
-G0, R_AIR = 9.80665, 287.05287
+#: The specific gas constant of dry air (J/(kg K)); ``G0`` is standard gravity (m/s², :mod:`mcsensors.constants`).
+R_AIR = 287.05287
 #: Top of the troposphere (m), where the linear temperature law ends.
 H_TROPOPAUSE = 11000.0
 _EXP = G0 / (R_AIR * LAPSE)  # 5.2559
 
 
-def _array(x, name):
-    try:
-        a = np.asarray(x, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be numbers, got {type(x).__name__}") from None
-    if not np.isfinite(a).all():
-        raise ValueError(f"{name} contains NaN or inf")
-    return a
+def _renamed_t0(new: str, meaning: str):
+    """Decorator: accept the old keyword ``t0`` as ``new``, with a warning that says what ``t0`` meant here.
+
+    ``t0`` was a temperature (K) in the ISA functions and a time (s) in the offset fit;
+    each now has its own name (``temp0_k``, ``t_ref``).
+    """
+
+    def decorate(func):
+        @functools.wraps(func)
+        def wrapper(*args, **kwargs):
+            if "t0" in kwargs:
+                if new in kwargs:
+                    raise TypeError(f"{func.__name__}() got both t0= (deprecated) and {new}=: pass only {new}=")
+                warn_deprecated(f"{func.__name__}(t0=) ({meaning})", f"{func.__name__}({new}=)")
+                kwargs[new] = kwargs.pop("t0")
+            return func(*args, **kwargs)
+
+        return wrapper
+
+    return decorate
 
 
-def _check_reference(p0, t0):
-    if not (np.all(np.asarray(p0) > 0) and np.all(np.asarray(t0) > 0)):
-        raise ValueError("the reference pressure p0 (Pa) and temperature t0 (K) must be positive; "
-                         "t0 is in kelvin (288.15 K = 15 °C)")
+def _check_reference(p0, temp0_k):
+    if not (np.all(np.asarray(p0) > 0) and np.all(np.asarray(temp0_k) > 0)):
+        raise ValueError("the reference pressure p0 (Pa) and temperature temp0_k (K) must be positive; "
+                         "temp0_k is in kelvin (288.15 K = 15 °C)")
 
 
-def pressure_from_altitude(h, p0=P0, t0=T0):
+@_renamed_t0("temp0_k", "the sea-level temperature in K")
+@keyword_only(1)
+def pressure_from_altitude(h, *, p0=P0, temp0_k=T0):
     """ISA pressure (Pa) at altitude ``h`` (m) above the level where the pressure is ``p0``.
 
     Examples
@@ -75,15 +95,17 @@ def pressure_from_altitude(h, p0=P0, t0=T0):
     >>> round(float(pressure_from_altitude(0.0)), 1), round(float(pressure_from_altitude(1000.0)), 1)
     (101325.0, 89874.6)
     """
-    h = _array(h, "h (m)")
-    _check_reference(p0, t0)
-    if (h > H_TROPOPAUSE).any() or (1 - LAPSE * h / t0 <= 0).any():
+    h = _values(h, "h (m)")
+    _check_reference(p0, temp0_k)
+    if (h > H_TROPOPAUSE).any() or (1 - LAPSE * h / temp0_k <= 0).any():
         raise ValueError(f"h must be below the tropopause ({H_TROPOPAUSE:.0f} m); the linear "
                          "temperature law does not hold above it")
-    return p0 * (1.0 - LAPSE * h / t0) ** _EXP
+    return p0 * (1.0 - LAPSE * h / temp0_k) ** _EXP
 
 
-def altitude_from_pressure(p, p0=P0, t0=T0):
+@_renamed_t0("temp0_k", "the sea-level temperature in K")
+@keyword_only(1)
+def altitude_from_pressure(p, *, p0=P0, temp0_k=T0):
     """ISA altitude ``h`` (m) from a static pressure ``p`` (Pa): the barometer's height.
 
     Parameters
@@ -93,7 +115,7 @@ def altitude_from_pressure(p, p0=P0, t0=T0):
     p0 : float, default 101325
         Pressure at the zero of the altitude (Pa): the standard sea level, the
         day's QNH, or the pressure at take-off for a height above the ground.
-    t0 : float, default 288.15
+    temp0_k : float, default 288.15
         Temperature at that level (K).
 
     Raises
@@ -108,26 +130,28 @@ def altitude_from_pressure(p, p0=P0, t0=T0):
     >>> round(float(altitude_from_pressure(101225.0)), 2)   # 1 hPa below sea level pressure
     8.33
     """
-    p = _array(p, "p (Pa)")
-    _check_reference(p0, t0)
+    p = _values(p, "p (Pa)")
+    _check_reference(p0, temp0_k)
     if (p <= 0).any():
         raise ValueError("pressure must be positive (in Pa; 1 hPa = 100 Pa)")
-    p_top = p0 * (1.0 - LAPSE * H_TROPOPAUSE / t0) ** _EXP
+    p_top = p0 * (1.0 - LAPSE * H_TROPOPAUSE / temp0_k) ** _EXP
     if (p < p_top).any():
         raise ValueError(f"pressure below {p_top:.0f} Pa is above the troposphere (11 km), where this "
                          "formula does not hold; is the unit Pa (not hPa or kPa)?")
-    return t0 / LAPSE * (1.0 - (p / p0) ** (1.0 / _EXP))
+    return temp0_k / LAPSE * (1.0 - (p / p0) ** (1.0 / _EXP))
 
 
-def isa_temperature(h, t0=T0):
-    """ISA temperature (K) at altitude ``h`` (m): ``T_0 − L h``.
+@_renamed_t0("temp0_k", "the sea-level temperature in K")
+@keyword_only(1)
+def isa_temperature(h, *, temp0_k=T0):
+    """ISA temperature (K) at altitude ``h`` (m): ``T_0 − L h``, with ``T_0`` = ``temp0_k``.
 
     Examples
     --------
     >>> round(float(isa_temperature(1000.0)), 2)
     281.65
     """
-    return t0 - LAPSE * _array(h, "h (m)")
+    return temp0_k - LAPSE * _values(h, "h (m)")
 
 
 def air_density(p, temp_k):
@@ -138,10 +162,12 @@ def air_density(p, temp_k):
     >>> round(float(air_density(P0, T0)), 3)
     1.225
     """
-    return _array(p, "p (Pa)") / (R_AIR * _array(temp_k, "temp_k (K)"))
+    return _values(p, "p (Pa)") / (R_AIR * _values(temp_k, "temp_k (K)"))
 
 
-def pressure_sensitivity(p, p0=P0, t0=T0):
+@_renamed_t0("temp0_k", "the sea-level temperature in K")
+@keyword_only(1)
+def pressure_sensitivity(p, *, p0=P0, temp0_k=T0):
     """``dh/dp`` (m/Pa) of :func:`altitude_from_pressure` at ``p``: ``−R T(h) / (g_0 p)``.
 
     Examples
@@ -149,11 +175,13 @@ def pressure_sensitivity(p, p0=P0, t0=T0):
     >>> round(float(pressure_sensitivity(P0)) * 100, 3)   # metres per hectopascal at sea level
     -8.324
     """
-    h = altitude_from_pressure(p, p0, t0)
-    return -R_AIR * isa_temperature(h, t0) / (G0 * _array(p, "p (Pa)"))
+    h = altitude_from_pressure(p, p0=p0, temp0_k=temp0_k)
+    return -R_AIR * isa_temperature(h, temp0_k=temp0_k) / (G0 * _values(p, "p (Pa)"))
 
 
-def weather_height_error(delta_p, h=0.0, p0=P0, t0=T0):
+@_renamed_t0("temp0_k", "the sea-level temperature in K")
+@keyword_only(1)
+def weather_height_error(delta_p, *, h=0.0, p0=P0, temp0_k=T0):
     """How far the barometric height moves (m) when the weather changes the pressure by ``delta_p``.
 
     A vehicle holding its true altitude ``h`` sees the pressure change from
@@ -167,18 +195,21 @@ def weather_height_error(delta_p, h=0.0, p0=P0, t0=T0):
         Pressure change (Pa).
     h : float
         True altitude (m) above the reference level.
+    p0, temp0_k : float
+        Pressure (Pa) and temperature (K) of the reference level, as in :func:`altitude_from_pressure`.
 
     Examples
     --------
     >>> round(float(weather_height_error(-300.0)), 1)    # -3 hPa at sea level: +25 m
     25.0
     """
-    dp = _array(delta_p, "delta_p (Pa)")
-    p = pressure_from_altitude(h, p0, t0)
-    return altitude_from_pressure(p + dp, p0, t0) - np.asarray(h, float)
+    dp = _values(delta_p, "delta_p (Pa)")
+    p = pressure_from_altitude(h, p0=p0, temp0_k=temp0_k)
+    return altitude_from_pressure(p + dp, p0=p0, temp0_k=temp0_k) - np.asarray(h, float)
 
 
-def temperature_height_error(height, temp_c, *, ground_altitude=0.0, t0=T0):
+@_renamed_t0("temp0_k", "the sea-level temperature in K")
+def temperature_height_error(height, temp_c, *, ground_altitude=0.0, temp0_k=T0):
     """Error (m) of an ISA height above the ground when the air is warmer or colder than standard.
 
     Between two levels the hypsometric equation gives ``Δh = (R T̄ / g) ln(p_1/p_2)``
@@ -198,24 +229,27 @@ def temperature_height_error(height, temp_c, *, ground_altitude=0.0, t0=T0):
         Actual air temperature at the ground (°C).
     ground_altitude : float
         ISA altitude of the ground (m), which sets the standard temperature there.
+    temp0_k : float
+        Sea-level temperature (K) of the standard atmosphere the barometer assumes.
 
     Examples
     --------
     >>> round(float(temperature_height_error(100.0, 35.0)), 2)   # hot day: reads 6.5 m low
     -6.49
     """
-    height = _array(height, "height (m)")
-    t_ground_isa = isa_temperature(ground_altitude, t0)
+    height = _values(height, "height (m)")
+    t_ground_isa = isa_temperature(ground_altitude, temp0_k=temp0_k)
     t_ground = float(temp_c) + 273.15
     if t_ground <= 0:
         raise ValueError("temp_c must be above absolute zero")
     if (height < 0).any():
         raise ValueError("height must not be negative (it is measured up from the ground)")
-    p_true = pressure_from_altitude(height, P0, t_ground)       # any ground pressure will do
-    return altitude_from_pressure(p_true, P0, t_ground_isa) - height
+    p_true = pressure_from_altitude(height, p0=P0, temp0_k=t_ground)       # any ground pressure will do
+    return altitude_from_pressure(p_true, p0=P0, temp0_k=t_ground_isa) - height
 
 
-def wind_height_error(airspeed, cp, rho=1.225):
+@keyword_only(2)
+def wind_height_error(airspeed, cp, *, rho=1.225):
     """Height error (m) caused by airflow over the static port: ``−cp v² / (2 g_0)``.
 
     The pressure the sensor feels differs from the static pressure by a fraction
@@ -237,7 +271,7 @@ def wind_height_error(airspeed, cp, rho=1.225):
     >>> round(float(wind_height_error(10.0, cp=-0.3)), 2)
     1.53
     """
-    v = _array(airspeed, "airspeed (m/s)")
+    v = _values(airspeed, "airspeed (m/s)")
     dp = cp * 0.5 * rho * v ** 2
     return -dp / (rho * G0)
 
@@ -276,64 +310,89 @@ def measure(p_z, dt: float, *, noise_std: float = 0.12, bias_density: float = 0.
     >>> bool(abs(np.mean(m.d_baro - m.bias) - 10.0) < 0.02), m.d_baro.shape
     (True, (1000,))
     """
-    pz = _array(p_z, "p_z (m)")
+    pz = _values(p_z, "p_z (m)")
     if pz.ndim != 1:
         raise ValueError(f"p_z must be 1-D, got shape {pz.shape}")
     b = noise.random_walk(len(pz), bias_density, dt, rng=rng, x0=bias0, axes=1)[:, 0]
     return BaroMeasurement(d_baro=-pz + b + noise_std * rng.standard_normal(len(pz)), bias=b)
 
 
-@dataclass
-class OffsetDrift:
-    """Least-squares fit ``d_BARO − h_ref = b_0 + ḃ (t − t_0)``.
+@dataclass(repr=False)
+class OffsetDrift(FitResult):
+    """Least-squares fit ``d_BARO − h_ref = b_0 + ḃ (t − t_ref)``.
+
+    A :class:`~mcsensors.results.FitResult` with ``params = (offset, drift)``.
 
     Attributes
     ----------
     offset : float
-        ``b_0`` (m) at ``t0``.
+        ``b_0`` (m) at ``t_ref``: the measurement-model offset, added by the sensor.
     drift : float
         ``ḃ`` (m/s).
-    t0 : float
+    t_ref : float
+        Time origin (s) of the line, at which ``offset`` is given.
     std : ndarray, shape (2,)
         1σ uncertainties of offset and drift, from the residual scatter (an
-        optimistic bound when the residuals are correlated in time).
+        optimistic bound when the residuals are correlated in time); ``covariance``
+        is their 2 × 2 covariance.
     residuals : ndarray, shape (N,)
-        What is left: ``d_BARO − h_ref − b_0 − ḃ (t − t_0)`` (m).
+        What is left: ``d_BARO − h_ref − b_0 − ḃ (t − t_ref)`` (m), NaN where
+        there is no reference.
     rms : float
+        RMS of the residuals of the samples with a reference (m).
+
+    Examples
+    --------
+    >>> fit = OffsetDrift(params=np.array([2.0, 0.01]), t_ref=10.0)
+    >>> float(fit.bias(110.0)), OffsetDrift.from_dict(fit.to_dict()).t_ref
+    (3.0, 10.0)
     """
 
-    offset: float
-    drift: float
-    t0: float
-    std: np.ndarray
-    residuals: np.ndarray
-    rms: float
+    t_ref: float = 0.0
+    names: tuple = field(default=("offset", "drift"), kw_only=True)
+
+    _saved: ClassVar[tuple] = ("t_ref",)
+    _rms_unit: ClassVar[str] = "m"
+
+    t0 = deprecated_alias("t0", "t_ref", doc="Deprecated: the time origin (s), now ``t_ref``.")
+
+    @property
+    def offset(self) -> float:
+        """``b_0`` (m) at ``t_ref``."""
+        return float(self.params[0])
+
+    @property
+    def drift(self) -> float:
+        """``ḃ`` (m/s)."""
+        return float(self.params[1])
+
+    @property
+    def rms(self) -> float:
+        """RMS (m) of the residuals where there was a reference (the NaN rows are left out)."""
+        r = np.asarray(self.residuals, dtype=float)
+        r = r[np.isfinite(r)]
+        return float(np.sqrt(np.mean(r ** 2))) if r.size else float("nan")
 
     def bias(self, t):
-        """The fitted bias ``b_0 + ḃ (t − t_0)`` at times ``t``."""
-        return self.offset + self.drift * (np.asarray(t, float) - self.t0)
+        """The fitted bias ``b_0 + ḃ (t − t_ref)`` at times ``t``."""
+        return self.offset + self.drift * (np.asarray(t, float) - self.t_ref)
 
 
-def _check_series(t, **arrays):
-    t = _array(t, "t (s)")
-    if t.ndim != 1:
-        raise ValueError(f"t must be 1-D, got shape {t.shape}")
+def _check_series(t, d_baro, h_ref):
+    """``t`` (s), ``d_baro`` and ``h_ref`` (m) as float arrays of one length (NaN: no value there)."""
+    t = validation.times(t, what="the series", regular=False, min_samples=0)
     out = []
-    for name, a in arrays.items():
-        try:
-            a = np.asarray(a, dtype=float)
-        except (TypeError, ValueError):
-            raise ValueError(f"{name} must be numbers") from None
+    for name, a in (("d_baro", d_baro), ("h_ref", h_ref)):
+        a = validation.series(a, name, allow_nan=True, min_len=0)
         if a.shape != t.shape:
             raise ValueError(f"{name} has shape {a.shape} but t has {t.shape}: pass one value per "
                              "time stamp (interpolate the reference onto the barometer's times first)")
         out.append(a)
-    if len(t) > 1 and not (np.diff(t) > 0).all():
-        raise ValueError("t must increase strictly")
     return t, out
 
 
-def fit_offset_drift(t, d_baro, h_ref, *, t0=None) -> OffsetDrift:
+@_renamed_t0("t_ref", "the time origin in s")
+def fit_offset_drift(t, d_baro, h_ref, *, t_ref=None) -> OffsetDrift:
     """Offset and drift of the barometer against a reference height (batch least squares).
 
     Parameters
@@ -345,8 +404,12 @@ def fit_offset_drift(t, d_baro, h_ref, *, t0=None) -> OffsetDrift:
     h_ref : array_like, shape (N,)
         Reference height ``−p_z`` (m) at the same times (GPS altitude, a range
         finder corrected for tilt); NaN where the reference is missing.
-    t0 : float, optional
-        Time at which the offset is given (default ``t[0]``).
+    t_ref : float, optional
+        Time origin (s) at which the offset is given (default ``t[0]``).
+
+    Returns
+    -------
+    OffsetDrift
 
     Raises
     ------
@@ -360,14 +423,14 @@ def fit_offset_drift(t, d_baro, h_ref, *, t0=None) -> OffsetDrift:
     >>> round(fit.offset, 6), round(fit.drift, 6)
     (2.0, 0.01)
     """
-    t, (d, h) = _check_series(t, d_baro=d_baro, h_ref=h_ref)
+    t, (d, h) = _check_series(t, d_baro, h_ref)
     if not np.isfinite(d).all():
         raise ValueError("d_baro contains NaN or inf: drop those samples first")
     ok = np.isfinite(h)
     if ok.sum() < 3:
         raise ValueError(f"only {ok.sum()} samples have a reference height; need at least 3")
-    t0 = float(t[0]) if t0 is None else float(t0)
-    A = np.c_[np.ones(ok.sum()), t[ok] - t0]
+    t_ref = float(t[0]) if t_ref is None else float(t_ref)
+    A = np.c_[np.ones(ok.sum()), t[ok] - t_ref]
     y = d[ok] - h[ok]
     if np.ptp(t[ok]) == 0:
         raise ValueError("the reference samples all share one time: the drift is not observable")
@@ -377,8 +440,8 @@ def fit_offset_drift(t, d_baro, h_ref, *, t0=None) -> OffsetDrift:
     cov = np.linalg.inv(A.T @ A) * (res @ res) / dof
     full = np.full(len(t), np.nan)
     full[ok] = res
-    return OffsetDrift(offset=float(coef[0]), drift=float(coef[1]), t0=t0, std=np.sqrt(np.diag(cov)),
-                       residuals=full, rms=float(np.sqrt(np.mean(res ** 2))))
+    return OffsetDrift(params=np.array([float(coef[0]), float(coef[1])]), t_ref=t_ref,
+                       std=np.sqrt(np.diag(cov)), covariance=cov, residuals=full)
 
 
 @dataclass
@@ -428,7 +491,7 @@ def estimate_bias(t, d_baro, h_ref, *, noise_std: float, bias_density: float, re
     >>> bool(abs(est.bias[-1] - m.bias[-1]) < 3 * est.std[-1])
     True
     """
-    t, (d, h) = _check_series(t, d_baro=d_baro, h_ref=h_ref)
+    t, (d, h) = _check_series(t, d_baro, h_ref)
     if len(t) == 0:
         raise ValueError("the series is empty")
     if not np.isfinite(d).all():

@@ -32,9 +32,14 @@ and maximum range and stray echoes, and :func:`valid_readings` and
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
+
+from . import optimize, validation
+from ._compat import keyword_only, renamed
+from .results import FitResult, free_covariance
 
 __all__ = [
     "SPEED_OF_SOUND_0C", "MAX_TILT", "SURFACES", "VALID", "NO_ECHO", "TOO_CLOSE", "SPIKE",
@@ -42,6 +47,7 @@ __all__ = [
     "tilt_angle", "range_from_height", "height_from_range", "tilt_error",
     "simulate_sonar", "SonarLog", "valid_readings", "recover_height", "HeightEstimate",
     "simulate_trajectory", "Trajectory",
+    "temperature_of_speed", "RangeCalibration", "fit_range", "blind_zone",
 ]
 
 #: Speed of sound in dry air at 0 °C (m/s).
@@ -67,34 +73,26 @@ SURFACES = {
 
 # ---- input checks -------------------------------------------------------------------------
 
-def _array(x, name, *, allow_nan=False):
-    try:
-        a = np.asarray(x, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be numbers, got {type(x).__name__}") from None
-    bad = np.isinf(a) if allow_nan else ~np.isfinite(a)
-    if bad.any():
-        what = "inf" if allow_nan else "NaN or inf"
-        raise ValueError(f"{name} contains {what} (first at index {np.flatnonzero(bad.ravel())[0]})")
-    return a
+def _values(x, name, *, allow_nan=False):
+    """``x`` as a float array of any shape, finite unless ``allow_nan`` (then only inf is refused).
 
-
-def _same_shape(**arrays):
-    arrs = {k: np.asarray(v) for k, v in arrays.items()}
+    The physics here works element by element, so grids pass as well as series;
+    the checks and their wording are :func:`mcsensors.validation.series`'s.
+    """
     try:
-        shape = np.broadcast_shapes(*(a.shape for a in arrs.values()))
-    except ValueError:
-        desc = ", ".join(f"{k} {a.shape}" for k, a in arrs.items())
-        raise ValueError(f"array lengths do not match: {desc}; pass one value per sample "
-                         "(or a scalar)") from None
-    return shape
+        grid = np.ndim(x) > 1
+    except ValueError:          # ragged: let series say that these are not numbers
+        grid = False
+    if grid:
+        return validation.series(np.ravel(x), name, allow_nan=allow_nan, min_len=0).reshape(np.shape(x))
+    return validation.series(x, name, allow_nan=allow_nan, min_len=0, scalar=True)
 
 
 def _tilt_cos(theta, phi, max_tilt, what="the range finder"):
     """``cos θ cos φ``, checked against ``max_tilt``."""
-    theta = _array(theta, "theta (pitch, rad)")
-    phi = _array(phi, "phi (roll, rad)")
-    _same_shape(theta=theta, phi=phi)
+    theta = _values(theta, "theta (pitch, rad)")
+    phi = _values(phi, "phi (roll, rad)")
+    validation.same_length(theta=theta, phi=phi)
     c = np.cos(theta) * np.cos(phi)
     if not 0 < max_tilt < np.pi / 2:
         raise ValueError(f"max_tilt must lie in (0, π/2) rad, got {max_tilt}")
@@ -119,7 +117,7 @@ def speed_of_sound(temp_c=20.0):
     >>> round(float(speed_of_sound(0.0)), 1), round(float(speed_of_sound(20.0)), 1)
     (331.3, 343.2)
     """
-    t = _array(temp_c, "temp_c (°C)")
+    t = _values(temp_c, "temp_c (°C)")
     if (t <= -_KELVIN).any():
         raise ValueError(f"temp_c must be above absolute zero (-273.15 °C), got {np.min(t)}")
     return SPEED_OF_SOUND_0C * np.sqrt(1.0 + t / _KELVIN)
@@ -150,7 +148,7 @@ def distance_from_echo(echo_time, temp_c=20.0, *, speed=None):
     >>> distance_from_echo([2e-3, 4e-3], speed=340.0)
     array([0.34, 0.68])
     """
-    dt = _array(echo_time, "echo_time (s)")
+    dt = _values(echo_time, "echo_time (s)")
     if (dt <= 0).any():
         i = np.flatnonzero(np.ravel(dt <= 0))[0]
         raise ValueError(f"echo_time must be positive (got {np.ravel(dt)[i]} at index {i}): a zero or "
@@ -158,10 +156,10 @@ def distance_from_echo(echo_time, temp_c=20.0, *, speed=None):
     if speed is None:
         v = speed_of_sound(temp_c)
     else:
-        v = _array(speed, "speed (m/s)")
+        v = _values(speed, "speed (m/s)")
         if (v <= 0).any():
             raise ValueError(f"speed must be positive, got {speed}")
-    _same_shape(echo_time=dt, speed=v)
+    validation.same_length(echo_time=dt, speed=v)
     return v * dt / 2.0
 
 
@@ -173,13 +171,14 @@ def echo_time(distance, temp_c=20.0):
     >>> round(float(echo_time(1.0, 20.0)) * 1e3, 3)   # ms
     5.827
     """
-    d = _array(distance, "distance (m)")
+    d = _values(distance, "distance (m)")
     if (d < 0).any():
         raise ValueError("distance must not be negative")
     return 2.0 * d / speed_of_sound(temp_c)
 
 
-def temperature_error(distance, temp_c, assumed_temp_c=20.0):
+@keyword_only(2)
+def temperature_error(distance, temp_c, *, assumed_temp_c=20.0):
     """Range error (m) of a sensor that assumes ``assumed_temp_c`` when the air is at ``temp_c``.
 
     The echo takes ``Δt = 2d / v(T)``; the sensor reports ``v(T_assumed) Δt / 2``,
@@ -191,7 +190,7 @@ def temperature_error(distance, temp_c, assumed_temp_c=20.0):
     >>> round(float(temperature_error(3.0, temp_c=0.0, assumed_temp_c=20.0)), 3)
     0.108
     """
-    d = _array(distance, "distance (m)")
+    d = _values(distance, "distance (m)")
     return d * (speed_of_sound(assumed_temp_c) / speed_of_sound(temp_c) - 1.0)
 
 
@@ -205,9 +204,9 @@ def tilt_angle(theta, phi):
     >>> round(float(np.degrees(tilt_angle(np.deg2rad(30), 0.0))), 6)
     30.0
     """
-    theta = _array(theta, "theta (pitch, rad)")
-    phi = _array(phi, "phi (roll, rad)")
-    _same_shape(theta=theta, phi=phi)
+    theta = _values(theta, "theta (pitch, rad)")
+    phi = _values(phi, "phi (roll, rad)")
+    validation.same_length(theta=theta, phi=phi)
     return np.arccos(np.clip(np.cos(theta) * np.cos(phi), -1.0, 1.0))
 
 
@@ -227,11 +226,11 @@ def range_from_height(p_z, theta, phi, *, max_tilt=MAX_TILT):
     >>> round(float(range_from_height(-2.0, np.deg2rad(10), np.deg2rad(10))), 4)
     2.0622
     """
-    pz = _array(p_z, "p_z (m)")
+    pz = _values(p_z, "p_z (m)")
     if (pz > 0).any():
         raise ValueError("p_z must be ≤ 0 (NED: the vehicle is above the ground at p_z < 0); "
                          "pass −height, not height")
-    _same_shape(p_z=pz, theta=theta, phi=phi)
+    validation.same_length(p_z=pz, theta=theta, phi=phi)
     return -pz / _tilt_cos(theta, phi, max_tilt)
 
 
@@ -261,10 +260,10 @@ def height_from_range(d_sonar, theta, phi, *, max_tilt=MAX_TILT):
     ...
     ValueError: tilt beyond the valid limit of 45° (first at index 0, worst 50.0°): ...
     """
-    d = _array(d_sonar, "d_sonar (m)", allow_nan=True)
+    d = _values(d_sonar, "d_sonar (m)", allow_nan=True)
     if (d < 0).any():
         raise ValueError("d_sonar must not be negative (a range is a distance)")
-    _same_shape(d_sonar=d, theta=theta, phi=phi)
+    validation.same_length(d_sonar=d, theta=theta, phi=phi)
     return d * _tilt_cos(theta, phi, max_tilt)
 
 
@@ -276,7 +275,7 @@ def tilt_error(height, theta, phi):
     >>> round(float(tilt_error(2.0, np.deg2rad(10), 0.0)), 4)   # 3 cm at 2 m and 10°
     0.0309
     """
-    h = _array(height, "height (m)")
+    h = _values(height, "height (m)")
     c = _tilt_cos(theta, phi, np.pi / 2 - 1e-9)
     return h * (1.0 / c - 1.0)
 
@@ -306,8 +305,7 @@ def simulate_trajectory(duration: float = 30.0, rate: float = 20.0, *, height=(0
     >>> tr.t.shape, bool(tr.height.min() >= 0.5), bool(np.degrees(abs(tr.theta)).max() <= 25)
     ((500,), True, True)
     """
-    if not isinstance(rng, np.random.Generator):
-        raise ValueError("rng must be a numpy.random.Generator, e.g. np.random.default_rng(0)")
+    validation.generator(rng)
     if duration <= 0 or rate <= 0:
         raise ValueError("duration and rate must be positive")
     lo, hi = map(float, height)
@@ -409,15 +407,14 @@ def simulate_sonar(t, height, theta, phi, *, surface="concrete", beam_half_angle
     >>> np.round(log.d, 3), log.status    # smooth concrete mirrors the burst away beyond ~25°
     (array([1.5  , 1.5  , 1.506, 5.   , 5.   ]), array([0, 0, 0, 1, 1]))
     """
-    if not isinstance(rng, np.random.Generator):
-        raise ValueError("rng must be a numpy.random.Generator, e.g. np.random.default_rng(0)")
-    t = _array(t, "t (s)")
+    validation.generator(rng)
+    t = _values(t, "t (s)")
     if t.ndim != 1 or len(t) == 0:
         raise ValueError(f"t must be a non-empty 1-D array of times, got shape {t.shape}")
     n = len(t)
-    h = _array(height, "height (m)")
-    theta = _array(theta, "theta (rad)")
-    phi = _array(phi, "phi (rad)")
+    h = _values(height, "height (m)")
+    theta = _values(theta, "theta (rad)")
+    phi = _values(phi, "phi (rad)")
     for name, a in (("height", h), ("theta", theta), ("phi", phi)):
         if a.ndim > 1 or (a.ndim == 1 and len(a) != n):
             raise ValueError(f"{name} must be a scalar or have one value per time stamp "
@@ -476,15 +473,16 @@ def _rolling_nanmedian(x, window, min_support=0.0):
     return out
 
 
+@renamed(window="window_samples")
 def valid_readings(d, *, min_range, max_range, theta=None, phi=None, max_tilt=MAX_TILT,
-                   max_jump=None, window=9, min_support=0.5) -> np.ndarray:
+                   max_jump=None, window_samples=9, min_support=0.5) -> np.ndarray:
     """Mask of the range readings that can be trusted.
 
     A reading is kept when it is finite and strictly inside ``(min_range, max_range)``
     (sensors report their limits on a lost or too-close echo), when the tilt is at
     most ``max_tilt`` (if ``theta``, ``phi`` are given), and, if ``max_jump`` is given,
     when it lies within ``max_jump`` of the median of the in-range readings in a
-    window of ``window`` samples around it, and in-range readings make up at least
+    window of ``window_samples`` samples around it, and in-range readings make up at least
     ``min_support`` of that window (this rejects spikes, also stray echoes in the
     middle of a dropout, which are a minority there).
 
@@ -497,8 +495,8 @@ def valid_readings(d, *, min_range, max_range, theta=None, phi=None, max_tilt=MA
     max_tilt : float
     max_jump : float, optional
         Largest believable departure (m) from the local median.
-    window : int
-        Odd number of samples for the median.
+    window_samples : int
+        Odd number of samples for the median (the old keyword ``window`` is deprecated).
     min_support : float
         Fraction of the window (of the samples that exist, at the ends of the log)
         that must be in range for the median check; 0.5 asks for a majority.
@@ -513,7 +511,7 @@ def valid_readings(d, *, min_range, max_range, theta=None, phi=None, max_tilt=MA
     >>> valid_readings(d, min_range=0.2, max_range=5.0, max_jump=0.3).astype(int)
     array([1, 1, 0, 1, 0, 0, 1, 1])
     """
-    d = _array(d, "d (m)", allow_nan=True)
+    d = _values(d, "d (m)", allow_nan=True)
     if d.ndim != 1:
         raise ValueError(f"d must be 1-D, got shape {d.shape}")
     if len(d) == 0:
@@ -529,11 +527,11 @@ def valid_readings(d, *, min_range, max_range, theta=None, phi=None, max_tilt=MA
                              f"{np.shape(theta)} and {np.shape(phi)}")
         ok &= tilt_angle(theta, phi) <= max_tilt + 1e-12
     if max_jump is not None:
-        if window < 3 or window % 2 == 0:
-            raise ValueError("window must be an odd number of at least 3 samples")
+        if window_samples < 3 or window_samples % 2 == 0:
+            raise ValueError("window_samples must be an odd number of at least 3 samples")
         if not 0 <= min_support <= 1:
             raise ValueError("min_support is a fraction of the window, between 0 and 1")
-        med = _rolling_nanmedian(np.where(ok, d, np.nan), window, min_support)
+        med = _rolling_nanmedian(np.where(ok, d, np.nan), window_samples, min_support)
         ok &= np.abs(d - med) <= max_jump  # NaN median (too little support) fails
     return ok
 
@@ -547,8 +545,9 @@ class HeightEstimate:
     valid: np.ndarray
 
 
+@renamed(window="window_samples")
 def recover_height(t, d, theta, phi, *, min_range, max_range, max_tilt=MAX_TILT, max_jump=0.3,
-                   window=9, min_support=0.5) -> HeightEstimate:
+                   window_samples=9, min_support=0.5) -> HeightEstimate:
     """Height ``−p_z`` from a tilted, gappy range log.
 
     Keeps the readings :func:`valid_readings` trusts, corrects each for tilt with
@@ -567,16 +566,17 @@ def recover_height(t, d, theta, phi, *, min_range, max_range, max_tilt=MAX_TILT,
     >>> recover_height(t, d, np.deg2rad(10.0), 0.0, min_range=0.2, max_range=5.0).height.round(3)
     array([1.97, 1.97, 1.97, 1.97, 1.97, 1.97])
     """
-    t = _array(t, "t (s)")
-    d = _array(d, "d (m)", allow_nan=True)
+    t = _values(t, "t (s)")
+    d = _values(d, "d (m)", allow_nan=True)
     if t.ndim != 1 or t.shape != d.shape:
         raise ValueError(f"t and d must be 1-D arrays of the same length, got {t.shape} and {d.shape}")
     if len(t) > 1 and not (np.diff(t) > 0).all():
         raise ValueError("t must increase strictly")
-    theta = np.broadcast_to(_array(theta, "theta (rad)"), t.shape) if np.ndim(theta) == 0 else theta
-    phi = np.broadcast_to(_array(phi, "phi (rad)"), t.shape) if np.ndim(phi) == 0 else phi
+    theta = np.broadcast_to(_values(theta, "theta (rad)"), t.shape) if np.ndim(theta) == 0 else theta
+    phi = np.broadcast_to(_values(phi, "phi (rad)"), t.shape) if np.ndim(phi) == 0 else phi
     ok = valid_readings(d, min_range=min_range, max_range=max_range, theta=theta, phi=phi,
-                        max_tilt=max_tilt, max_jump=max_jump, window=window, min_support=min_support)
+                        max_tilt=max_tilt, max_jump=max_jump, window_samples=window_samples,
+                        min_support=min_support)
     if not ok.any():
         raise ValueError("no valid reading in the log (all lost, out of range or too tilted)")
     h_ok = height_from_range(d[ok], np.asarray(theta)[ok], np.asarray(phi)[ok], max_tilt=max_tilt)
@@ -595,39 +595,61 @@ def temperature_of_speed(speed):
     >>> round(float(temperature_of_speed(340.0)), 1), round(float(temperature_of_speed(2e-2 / 58e-6)), 1)
     (14.5, 22.8)
     """
-    v = _array(speed, "speed (m/s)")
+    v = _values(speed, "speed (m/s)")
     if (v <= 0).any():
         raise ValueError(f"speed must be positive (m/s), got {speed}")
     return _KELVIN * ((v / SPEED_OF_SOUND_0C) ** 2 - 1.0)
 
 
-@dataclass
-class RangeCalibration:
+@dataclass(repr=False)
+class RangeCalibration(FitResult):
     """A range finder's ``reading = scale · truth + offset`` (m), fitted robustly.
+
+    A :class:`~mcsensors.results.FitResult` with ``params = (scale, offset)``; ``std``
+    and ``covariance`` are those of the final least-squares line (on the inliers),
+    ``converged`` says whether the robust start fit converged.
 
     Attributes
     ----------
     scale, offset : float
-        The fitted line (``offset`` in m).
+        The fitted line (``offset`` in m, added by the sensor).
     used : ndarray of bool
         The rows that entered the fit (outside the blind zone, finite).
     inliers : ndarray of bool
         Used rows whose residual is within ``threshold`` of the line.
     residuals : ndarray
-        ``reading − (scale · truth + offset)`` for every row (m).
+        ``reading − (scale · truth + offset)`` for every row (m); ``rms`` is over
+        all of them, outliers and blind zone included.
     sigma : float
         Robust standard deviation of the residuals of the inliers (1.4826 × MAD, m).
     threshold : float
         The outlier threshold (m).
+
+    Examples
+    --------
+    >>> cal = RangeCalibration(params=np.array([1.01, 0.02]), threshold=0.005)
+    >>> float(cal.correct(1.03)), RangeCalibration.from_dict(cal.to_dict()).scale
+    (1.0, 1.01)
     """
 
-    scale: float
-    offset: float
-    used: np.ndarray
-    inliers: np.ndarray
-    residuals: np.ndarray
-    sigma: float
-    threshold: float
+    used: np.ndarray = field(default_factory=lambda: np.zeros(0, bool))
+    inliers: np.ndarray = field(default_factory=lambda: np.zeros(0, bool))
+    sigma: float = float("nan")
+    threshold: float = float("nan")
+    names: tuple = field(default=("scale", "offset"), kw_only=True)
+
+    _saved: ClassVar[tuple] = ("sigma", "threshold")
+    _rms_unit: ClassVar[str] = "m"
+
+    @property
+    def scale(self) -> float:
+        """Readings per metre of true distance."""
+        return float(self.params[0])
+
+    @property
+    def offset(self) -> float:
+        """What the sensor adds (m)."""
+        return float(self.params[1])
 
     @property
     def outliers(self) -> np.ndarray:
@@ -636,7 +658,7 @@ class RangeCalibration:
 
     def correct(self, reading) -> np.ndarray:
         """Distance (m) from a reading: ``(reading − offset) / scale``."""
-        return (_array(reading, "reading (m)") - self.offset) / self.scale
+        return (_values(reading, "reading (m)") - self.offset) / self.scale
 
 
 def _mad_sigma(r):
@@ -684,10 +706,8 @@ def fit_range(reading, truth, *, min_range: float = 0.05, loss: str = "soft_l1",
     >>> round(cal.scale, 4), round(cal.offset, 4), np.flatnonzero(cal.outliers).tolist()
     (1.01, 0.02, [4])
     """
-    from scipy.optimize import least_squares
-
-    r = _array(reading, "reading (m)")
-    d = _array(truth, "truth (m)")
+    r = _values(reading, "reading (m)")
+    d = _values(truth, "truth (m)")
     if r.ndim != 1 or r.shape != d.shape:
         raise ValueError(f"reading and truth must be 1-D and of the same length, got {r.shape} and {d.shape}")
     if (d < 0).any():
@@ -705,20 +725,29 @@ def fit_range(reading, truth, *, min_range: float = 0.05, loss: str = "soft_l1",
         raise ValueError("all usable truths are equal: the scale is not observable; measure several distances")
     A = np.c_[du, np.ones_like(du)]
     p0 = np.linalg.lstsq(A, ru, rcond=None)[0]
+    converged, message, nfev = True, "", 0
     if loss != "linear":
-        p0 = least_squares(lambda p: A @ p - ru, p0, loss=loss, f_scale=f_scale).x
+        # scipy's default trf (the robust losses need it) with a numerical Jacobian, as always
+        sol = optimize.solve(lambda p: A @ p - ru, None, p0, solver="minpack", what="the robust range fit",
+                             minpack=dict(method="trf", loss=loss, f_scale=f_scale))
+        p0, converged, nfev = sol.x, sol.converged, sol.nfev
+        message = "" if converged else f"the robust start fit did not converge ({sol.message})"
     res = r - (p0[0] * d + p0[1])
     sigma = _mad_sigma(res[used])
     thr = max(k * sigma, min_threshold)
     inl = used & (np.abs(res) <= thr)
-    if loss != "linear" and inl.sum() >= 3:
+    line = inl if loss != "linear" and inl.sum() >= 3 else used    # the rows of the final line
+    if line is inl:
         p = np.linalg.lstsq(np.c_[d[inl], np.ones(inl.sum())], r[inl], rcond=None)[0]
     else:
         p = p0
     res = r - (p[0] * d + p[1])
     sigma = _mad_sigma(res[inl]) if inl.any() else float("nan")
-    return RangeCalibration(scale=float(p[0]), offset=float(p[1]), used=used, inliers=inl, residuals=res,
-                            sigma=sigma, threshold=thr)
+    A_line = np.c_[d[line], np.ones(line.sum())]
+    std, cov = free_covariance(A_line.T @ A_line, res[line], np.ones(2, bool), int(line.sum()))
+    return RangeCalibration(params=np.array([float(p[0]), float(p[1])]), std=std, covariance=cov,
+                            residuals=res, converged=converged, message=message, iterations=nfev,
+                            used=used, inliers=inl, sigma=sigma, threshold=thr)
 
 
 def blind_zone(reading, truth, *, rel_tol: float = 0.5) -> tuple[float, float]:
@@ -738,8 +767,8 @@ def blind_zone(reading, truth, *, rel_tol: float = 0.5) -> tuple[float, float]:
     >>> blind_zone(reading, truth)
     (0.051, 0.058)
     """
-    r = _array(reading, "reading (m)")
-    d = _array(truth, "truth (m)")
+    r = _values(reading, "reading (m)")
+    d = _values(truth, "truth (m)")
     if r.ndim != 1 or r.shape != d.shape or len(d) == 0:
         raise ValueError(f"reading and truth must be 1-D and of the same length, got {r.shape} and {d.shape}")
     if not rel_tol > 0:
@@ -750,5 +779,3 @@ def blind_zone(reading, truth, *, rel_tol: float = 0.5) -> tuple[float, float]:
     r_amb = float(r[blind].max())
     return float(d[r <= r_amb].max()), r_amb
 
-
-__all__ += ["temperature_of_speed", "RangeCalibration", "fit_range", "blind_zone"]

@@ -21,8 +21,8 @@ def test_altitude_and_pressure_are_inverse():
     h = rng.uniform(-400, 10000, 200)
     p0 = rng.uniform(95000, 105000, 200)
     t0 = rng.uniform(250, 310, 200)
-    np.testing.assert_allclose(baro.altitude_from_pressure(baro.pressure_from_altitude(h, p0, t0), p0, t0),
-                               h, atol=1e-6)
+    p = baro.pressure_from_altitude(h, p0=p0, temp0_k=t0)
+    np.testing.assert_allclose(baro.altitude_from_pressure(p, p0=p0, temp0_k=t0), h, atol=1e-6)
 
 
 def test_sensitivity_is_the_derivative():
@@ -57,7 +57,7 @@ def test_pressure_in_the_wrong_unit_is_caught():
     with pytest.raises(ValueError, match="tropopause"):
         baro.pressure_from_altitude(12000.0)
     with pytest.raises(ValueError, match="kelvin"):
-        baro.altitude_from_pressure(100000.0, t0=15.0 - 300)
+        baro.altitude_from_pressure(100000.0, temp0_k=15.0 - 300)
 
 
 # ---- error sources ------------------------------------------------------------------------------
@@ -132,6 +132,58 @@ def test_fit_offset_drift_recovers_truth(seed):
     assert abs(fit.drift - drift) < 4 * fit.std[1]
     assert fit.rms == pytest.approx(0.3, rel=0.15)
     np.testing.assert_allclose(fit.bias(t) + fit.residuals + h, d)
+    # the FitResult shape: params (offset, drift) with their 1σ and covariance, t_ref the time origin
+    assert fit.names == ("offset", "drift") and fit.params.tolist() == [fit.offset, fit.drift]
+    np.testing.assert_allclose(np.sqrt(np.diag(fit.covariance)), fit.std)
+    assert fit.t_ref == t[0] and fit.converged and fit.passed
+
+
+def test_offset_drift_repr_and_round_trip():
+    import json
+
+    t = np.linspace(0, 100, 201)
+    fit = baro.fit_offset_drift(t, 2.0 + 0.01 * t + 50.0 + 0.1 * np.sin(t), np.full_like(t, 50.0), t_ref=50.0)
+    assert len(repr(fit)) <= 300 and repr(fit).startswith("OffsetDrift(2 params, rms=")
+    back = baro.OffsetDrift.from_dict(json.loads(json.dumps(fit.to_dict())))
+    assert back.params.tolist() == fit.params.tolist() and back.t_ref == 50.0
+    assert back.std.tolist() == fit.std.tolist() and back.to_dict()["rms"] is None
+    np.testing.assert_array_equal(back.bias(t), fit.bias(t))
+    assert fit.to_dict()["rms"] == fit.rms
+
+
+def test_old_spellings_warn_and_say_what_t0_meant():
+    t = np.linspace(0, 100, 201)
+    d, h = 2.0 + 0.01 * t + 50.0, np.full_like(t, 50.0)
+    with pytest.warns(DeprecationWarning, match=r"^mcsensors: fit_offset_drift\(t0=\) \(the time origin in s\)"
+                                                r".*use fit_offset_drift\(t_ref=\)$"):
+        old = baro.fit_offset_drift(t, d, h, t0=50.0)
+    assert old.params.tolist() == baro.fit_offset_drift(t, d, h, t_ref=50.0).params.tolist()
+    with pytest.warns(DeprecationWarning, match=r"OffsetDrift.t0 is deprecated.*OffsetDrift.t_ref"):
+        assert old.t0 == 50.0
+    with pytest.warns(DeprecationWarning, match=r"\(t0=\) \(the sea-level temperature in K\).*\(temp0_k=\)"):
+        assert baro.pressure_from_altitude(1000.0, t0=300.0) == baro.pressure_from_altitude(1000.0, temp0_k=300.0)
+    with pytest.raises(TypeError, match="both t0= .* and temp0_k="):
+        baro.altitude_from_pressure(9e4, t0=300.0, temp0_k=300.0)
+    new = dict(p0=1e5, temp0_k=280.0)
+    for f, x in ((baro.pressure_from_altitude, 500.0), (baro.altitude_from_pressure, 9e4),
+                 (baro.pressure_sensitivity, 9e4)):
+        with pytest.warns(DeprecationWarning, match=rf"use {f.__name__}\((h|p), p0=100000.0, temp0_k=280.0\)$"):
+            assert f(x, 1e5, 280.0) == f(x, **new)
+    with pytest.warns(DeprecationWarning, match=r"isa_temperature\(h, temp0_k=280.0\)"):
+        assert baro.isa_temperature(100.0, 280.0) == baro.isa_temperature(100.0, temp0_k=280.0)
+    with pytest.warns(DeprecationWarning, match=r"weather_height_error\(delta_p, h=100.0, p0=100000.0\)"):
+        assert baro.weather_height_error(-100.0, 100.0, 1e5) == baro.weather_height_error(-100.0, h=100.0, p0=1e5)
+    with pytest.warns(DeprecationWarning, match="temperature_height_error"):
+        old = baro.temperature_height_error(100.0, 35.0, t0=290.0)
+    assert old == baro.temperature_height_error(100.0, 35.0, temp0_k=290.0)
+    with pytest.warns(DeprecationWarning, match=r"use wind_height_error\(airspeed, cp, rho=1.0\)"):
+        assert baro.wind_height_error(10.0, -0.3, 1.0) == baro.wind_height_error(10.0, -0.3, rho=1.0)
+
+
+def test_g0_is_the_shared_constant():
+    from mcsensors import constants
+
+    assert baro.G0 == constants.G0 == 9.80665
 
 
 def test_fit_offset_drift_skips_missing_reference_and_checks_input():
@@ -143,7 +195,7 @@ def test_fit_offset_drift_skips_missing_reference_and_checks_input():
         baro.fit_offset_drift(t, np.ones(10), np.ones(9))
     with pytest.raises(ValueError, match="at least 3"):
         baro.fit_offset_drift(t, np.ones(10), np.r_[np.ones(2), np.full(8, np.nan)])
-    with pytest.raises(ValueError, match="increase"):
+    with pytest.raises(ValueError, match="strictly increasing"):
         baro.fit_offset_drift(t[::-1], np.ones(10), np.ones(10))
 
 

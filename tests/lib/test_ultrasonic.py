@@ -143,7 +143,7 @@ def test_spikes_and_temperature_in_the_simulator():
     assert 0.04 < np.mean(log.status == us.SPIKE) < 0.06
     warm = us.simulate_sonar(t[:1], 2.0, 0.0, 0.0, temp_c=40.0, assumed_temp_c=20.0, noise_std=0.0,
                              rng=np.random.default_rng(0))
-    assert warm.d[0] - 2.0 == pytest.approx(us.temperature_error(2.0, 40.0, 20.0))
+    assert warm.d[0] - 2.0 == pytest.approx(us.temperature_error(2.0, 40.0, assumed_temp_c=20.0))
 
 
 def test_simulator_is_reproducible_and_checks_inputs():
@@ -180,7 +180,22 @@ def test_valid_readings_error_paths():
     with pytest.raises(ValueError, match="one value per reading"):
         us.valid_readings([1.0, 2.0], min_range=0.2, max_range=5.0, theta=[0.0] * 3, phi=[0.0] * 3)
     with pytest.raises(ValueError, match="odd"):
-        us.valid_readings([1.0, 2.0], min_range=0.2, max_range=5.0, max_jump=0.1, window=4)
+        us.valid_readings([1.0, 2.0], min_range=0.2, max_range=5.0, max_jump=0.1, window_samples=4)
+
+
+def test_old_spellings_warn_and_give_the_same_answers():
+    d = np.array([1.0, 1.01, 5.0, 1.02, 0.2, 3.1, 1.03, 1.02])
+    kw = dict(min_range=0.2, max_range=5.0, max_jump=0.3)
+    with pytest.warns(DeprecationWarning, match=r"^mcsensors: valid_readings\(window=\).*valid_readings\(window_samples=\)"):
+        old = us.valid_readings(d, window=5, **kw)
+    np.testing.assert_array_equal(old, us.valid_readings(d, window_samples=5, **kw))
+    t = np.arange(8) * 0.1
+    with pytest.warns(DeprecationWarning, match="recover_height"):
+        old = us.recover_height(t, d, 0.0, 0.0, window=5, **kw)
+    np.testing.assert_array_equal(old.height, us.recover_height(t, d, 0.0, 0.0, window_samples=5, **kw).height)
+    with pytest.warns(DeprecationWarning, match=r"use temperature_error\(distance, temp_c, assumed_temp_c=18.0\)"):
+        old = us.temperature_error(2.0, 31.0, 18.0)
+    assert old == us.temperature_error(2.0, 31.0, assumed_temp_c=18.0)
 
 
 @pytest.mark.parametrize("seed", range(4))
@@ -254,6 +269,25 @@ def test_fit_range_recovers_a_line_through_outliers():
     np.testing.assert_allclose(cal.correct(1.012 * truth + 0.015), truth, atol=0.005)
     np.testing.assert_allclose(cal.correct(cal.scale * truth + cal.offset), truth)
     assert not cal.used[truth < 0.05].any()
+    # the FitResult shape: params (scale, offset), their 1σ, a converged robust start
+    assert cal.names == ("scale", "offset") and cal.params.tolist() == [cal.scale, cal.offset]
+    assert cal.converged and cal.passed and cal.message == "" and cal.iterations > 0
+    assert np.all(np.abs(cal.params - [1.012, 0.015]) < 4 * cal.std) and cal.covariance.shape == (2, 2)
+    assert cal.rms == pytest.approx(np.sqrt(np.mean(cal.residuals ** 2)))
+    assert ols.converged and ols.iterations == 0
+
+
+def test_range_calibration_saves_repr_and_round_trips():
+    import json
+
+    truth = np.linspace(0.1, 3.0, 12)
+    cal = us.fit_range(1.01 * truth + 0.02 + 1e-3 * np.sin(7 * truth), truth)
+    assert len(repr(cal)) <= 300 and repr(cal).startswith("RangeCalibration(2 params, rms=")
+    d = json.loads(json.dumps(cal.to_dict()))
+    back = us.RangeCalibration.from_dict(d)
+    assert back.params.tolist() == cal.params.tolist() and back.threshold == cal.threshold
+    assert back.sigma == cal.sigma and back.std.tolist() == cal.std.tolist()
+    np.testing.assert_array_equal(back.correct([0.5, 1.5]), cal.correct([0.5, 1.5]))
 
 
 def test_hcsr04_bench_calibration():
