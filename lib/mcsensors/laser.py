@@ -31,9 +31,13 @@ Conventions: body frame FRD, earth frame NED (height ``−p_z``), ``R`` from
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
 
+from . import validation
+from ._compat import keyword_only
+from .results import FitResult, free_covariance
 from .rotation import euler_to_matrix
 from .ultrasonic import MAX_TILT, _tilt_cos
 
@@ -88,12 +92,13 @@ def scan_angles(phi_max: float, n: int) -> np.ndarray:
     return np.linspace(-phi_max, phi_max, int(n)) if n > 1 else np.zeros(1)
 
 
-def ray_directions(angles, plane: str = "xz") -> np.ndarray:
+@keyword_only(1)
+def ray_directions(angles, *, plane: str = "xz") -> np.ndarray:
     """Unit ray directions ``b_i`` in the body frame (FRD), shape ``(n, 3)``.
 
     Examples
     --------
-    >>> ray_directions([0.0, np.pi / 2], "xz").round(12)
+    >>> ray_directions([0.0, np.pi / 2], plane="xz").round(12)
     array([[0., 0., 1.],
            [1., 0., 0.]])
     """
@@ -132,8 +137,7 @@ def random_boxes(height: float, *, n: int = 2, rng: np.random.Generator, reach: 
     >>> [round(b.height, 2) for b in random_boxes(2.0, n=2, rng=np.random.default_rng(0))]
     [0.22, 0.75]
     """
-    if not isinstance(rng, np.random.Generator):
-        raise ValueError("rng must be a numpy.random.Generator, e.g. np.random.default_rng(0)")
+    validation.generator(rng)
     if not height > 0:
         raise ValueError("height must be positive")
     boxes = []
@@ -208,10 +212,9 @@ def simulate_scan(height, theta, phi, angles, *, psi: float = 0.0, plane: str = 
     angles = np.asarray(angles, dtype=float)
     if angles.ndim != 1 or len(angles) == 0:
         raise ValueError("angles must be a non-empty 1-D array")
-    if noise_std > 0 and not isinstance(rng, np.random.Generator):
-        raise ValueError("noise needs rng=np.random.default_rng(seed)")
+    validation.generator(rng, needed=noise_std > 0)
     R = euler_to_matrix(psi, theta, phi)
-    dirs = ray_directions(angles, plane) @ R.T          # NED
+    dirs = ray_directions(angles, plane=plane) @ R.T          # NED
     down = dirs[:, 2]
     with np.errstate(divide="ignore"):
         rho = np.where(down > 1e-12, h / np.where(down > 1e-12, down, 1.0), np.inf)
@@ -308,7 +311,7 @@ def ray_heights(rho, angles, theta, phi, *, plane: str = "xz") -> np.ndarray:
     """
     rho, angles = _scan(rho, angles, allow_nan=True)
     R = euler_to_matrix(0.0, theta, phi)
-    return rho * (ray_directions(angles, plane) @ R[2])
+    return rho * (ray_directions(angles, plane=plane) @ R[2])
 
 
 def robust_height(rho, angles, theta, phi, *, plane: str = "xz", threshold: float = 0.05,
@@ -363,20 +366,55 @@ def polar_to_cartesian(rho, angles) -> np.ndarray:
     return np.c_[rho * np.cos(angles), rho * np.sin(angles)]
 
 
-@dataclass
-class Line:
+@dataclass(repr=False)
+class Line(FitResult):
     """A line in Hesse normal form ``x cos α + y sin α = r`` (``r ≥ 0``, the distance from the origin).
 
-    ``rms``: RMS orthogonal distance of the points used (m); ``start``/``end``:
-    the two outermost of them projected on the line; ``indices``: which points.
+    A :class:`~mcsensors.results.FitResult` with ``params = (alpha, r)`` (rad, m).
+
+    Attributes
+    ----------
+    alpha, r : float
+        Direction of the normal (rad) and distance from the origin (m).
+    start, end : ndarray, shape (2,)
+        The two outermost points used, projected on the line (m).
+    indices : ndarray of int
+        Which points were used.
+    residuals : ndarray, shape (n,)
+        Signed orthogonal distance of each point used from the line (m); ``rms`` is their RMS.
+    std, covariance
+        1σ and covariance of ``(alpha, r)`` from the scatter of the points about the line.
+
+    Examples
+    --------
+    >>> ln = Line(params=np.array([0.0, 1.0]), start=[1.0, -1.0], end=[1.0, 2.0])
+    >>> ln.length, Line.from_dict(ln.to_dict()).end.tolist()
+    (3.0, [1.0, 2.0])
     """
 
-    alpha: float
-    r: float
-    rms: float
-    start: np.ndarray
-    end: np.ndarray
-    indices: np.ndarray = field(repr=False)
+    start: np.ndarray = field(default_factory=lambda: np.full(2, np.nan))
+    end: np.ndarray = field(default_factory=lambda: np.full(2, np.nan))
+    indices: np.ndarray = field(default_factory=lambda: np.zeros(0, int), repr=False)
+    names: tuple = field(default=("alpha", "r"), kw_only=True)
+
+    _saved: ClassVar[tuple] = ("start", "end")
+    _rms_unit: ClassVar[str] = "m"
+
+    def __post_init__(self):
+        # from_dict hands back lists
+        self.start = np.asarray(self.start, dtype=float)
+        self.end = np.asarray(self.end, dtype=float)
+        self.indices = np.asarray(self.indices)
+
+    @property
+    def alpha(self) -> float:
+        """Direction of the normal (rad)."""
+        return float(self.params[0])
+
+    @property
+    def r(self) -> float:
+        """Distance of the line from the origin (m)."""
+        return float(self.params[1])
 
     @property
     def length(self) -> float:
@@ -402,8 +440,13 @@ def _points(points, min_points=2):
     return p
 
 
-def fit_line(points, indices=None) -> Line:
+@keyword_only(1)
+def fit_line(points, *, indices=None) -> Line:
     """Total-least-squares line through ``points`` (n, 2): minimises the orthogonal distances.
+
+    ``indices`` (optional) says which points of a larger scan these are; it is kept in
+    :attr:`Line.indices`. The 1σ of ``(alpha, r)`` come from the scatter of the
+    distances (``Σ d² / (n − 2)``) and the Jacobian ``∂d/∂(α, r)``.
 
     Examples
     --------
@@ -424,7 +467,9 @@ def fit_line(points, indices=None) -> Line:
     d = p @ n - r
     proj = p - np.outer(d, n)
     along = proj @ np.array([-n[1], n[0]])
-    return Line(alpha=alpha, r=r, rms=float(np.sqrt(np.mean(d ** 2))),
+    J = np.c_[p @ np.array([-n[1], n[0]]), -np.ones(len(p))]     # ∂d/∂α, ∂d/∂r
+    std, cov = free_covariance(J.T @ J, d, np.ones(2, bool), len(p))
+    return Line(params=np.array([alpha, r]), std=std, covariance=cov, residuals=d,
                 start=proj[np.argmin(along)], end=proj[np.argmax(along)],
                 indices=np.arange(len(p)) if indices is None else np.asarray(indices))
 
@@ -532,8 +577,7 @@ def ransac_line(points, *, threshold: float = 0.02, n_iter: int = 200, rng: np.r
     (0.5, 32)
     """
     p = _points(points)
-    if not isinstance(rng, np.random.Generator):
-        raise ValueError("rng must be a numpy.random.Generator, e.g. np.random.default_rng(0)")
+    validation.generator(rng)
     best = None
     for _ in range(int(n_iter)):
         i, j = rng.choice(len(p), 2, replace=False)

@@ -638,7 +638,8 @@ class RangeCalibration(FitResult):
     threshold: float = float("nan")
     names: tuple = field(default=("scale", "offset"), kw_only=True)
 
-    _saved: ClassVar[tuple] = ("sigma", "threshold")
+    # the line and its outlier threshold define it; sigma, like the residuals, is a diagnostic of the fit
+    _saved: ClassVar[tuple] = ("threshold",)
     _rms_unit: ClassVar[str] = "m"
 
     @property
@@ -736,8 +737,9 @@ def fit_range(reading, truth, *, min_range: float = 0.05, loss: str = "soft_l1",
     sigma = _mad_sigma(res[used])
     thr = max(k * sigma, min_threshold)
     inl = used & (np.abs(res) <= thr)
-    line = inl if loss != "linear" and inl.sum() >= 3 else used    # the rows of the final line
-    if line is inl:
+    refit = loss != "linear" and inl.sum() >= 3
+    line = inl if refit else used                                  # the rows of the final line
+    if refit:
         p = np.linalg.lstsq(np.c_[d[inl], np.ones(inl.sum())], r[inl], rcond=None)[0]
     else:
         p = p0

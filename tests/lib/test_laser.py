@@ -130,11 +130,13 @@ def test_scan_error_paths():
     with pytest.raises(ValueError, match="scalars"):
         laser.height_from_scan(np.ones(5), a, np.zeros(5), np.zeros(5))
     with pytest.raises(ValueError, match="plane"):
-        laser.ray_directions(a, "xy")
+        laser.ray_directions(a, plane="xy")
     with pytest.raises(ValueError, match="phi_max"):
         laser.scan_angles(np.pi, 5)
-    with pytest.raises(ValueError, match="rng"):
+    # the shared wording of every rng check (mcsensors.validation.generator)
+    with pytest.raises(ValueError, match=r"^rng must be a numpy\.random\.Generator, e\.g\. np\.random\.default_rng\(0\)$"):
         laser.simulate_scan(2.0, 0.0, 0.0, a, noise_std=0.1)
+    laser.simulate_scan(2.0, 0.0, 0.0, a, rng=None)                 # no noise: no rng needed
     with pytest.raises(ValueError, match="reaches the scanner"):
         laser.simulate_scan(2.0, 0.0, 0.0, a, obstacles=[laser.Box(-1, 1, -1, 1, 2.5)])
 
@@ -153,6 +155,28 @@ def test_fit_line_recovers_a_random_line():
         assert abs((ln.alpha - alpha + np.pi) % (2 * np.pi) - np.pi) < 0.002
         assert ln.rms == pytest.approx(0.001, rel=0.3)
         assert ln.length == pytest.approx(np.ptp(s), abs=0.01)
+        # the FitResult shape: params (alpha, r), residuals the point distances, honest 1σ
+        assert ln.names == ("alpha", "r") and ln.params.tolist() == [ln.alpha, ln.r]
+        np.testing.assert_allclose(ln.residuals, ln.distance(pts))
+        assert ln.rms == np.sqrt(np.mean(ln.residuals ** 2)) and ln.converged
+        assert abs(ln.r - r) < 5 * ln.std[1] and 0 < ln.std[0] < 1e-3
+
+
+def test_line_repr_round_trip_and_old_spellings():
+    import json
+
+    pts = np.c_[np.ones(5), np.linspace(-1, 2, 5)] + [[0.001], [-0.001], [0.0], [0.002], [-0.002]]
+    ln = laser.fit_line(pts, indices=np.arange(10, 15))
+    assert len(repr(ln)) <= 300 and repr(ln).startswith("Line(2 params, rms=")
+    back = laser.Line.from_dict(json.loads(json.dumps(ln.to_dict())))
+    assert back.params.tolist() == ln.params.tolist() and back.length == ln.length
+    np.testing.assert_array_equal(back.start, ln.start)
+    np.testing.assert_array_equal(back.distance(pts), ln.distance(pts))
+    with pytest.warns(DeprecationWarning, match=r"use fit_line\(points, indices="):
+        old = laser.fit_line(pts, np.arange(10, 15))
+    assert old.indices.tolist() == ln.indices.tolist() and old.params.tolist() == ln.params.tolist()
+    with pytest.warns(DeprecationWarning, match=r"use ray_directions\(angles, plane='yz'\)"):
+        np.testing.assert_array_equal(laser.ray_directions([0.3], "yz"), laser.ray_directions([0.3], plane="yz"))
 
 
 def test_fit_line_errors():

@@ -286,7 +286,7 @@ def test_range_calibration_saves_repr_and_round_trips():
     d = json.loads(json.dumps(cal.to_dict()))
     back = us.RangeCalibration.from_dict(d)
     assert back.params.tolist() == cal.params.tolist() and back.threshold == cal.threshold
-    assert back.sigma == cal.sigma and back.std.tolist() == cal.std.tolist()
+    assert np.isnan(back.sigma) and back.std.tolist() == cal.std.tolist()
     np.testing.assert_array_equal(back.correct([0.5, 1.5]), cal.correct([0.5, 1.5]))
 
 
