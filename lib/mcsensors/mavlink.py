@@ -89,13 +89,17 @@ from pathlib import Path
 
 import numpy as np
 
+from . import validation
+from ._compat import keyword_only, module_getattr
+from .constants import G0
+
 __all__ = [
     "STANDARD_MESSAGES", "DataflashLog", "MavlinkRecording", "read_dataflash", "read_tlog",
-    "record", "simulate_vehicle", "G_MAVLINK",
+    "record", "simulate_vehicle",
 ]
 
-#: The standard gravity MAVLink's milli-g (mG) refer to (m/s²).
-G_MAVLINK = 9.80665
+# MAVLink's milli-g (mG) refer to standard gravity, mcsensors.constants.G0; G_MAVLINK was its old name here.
+__getattr__ = module_getattr(__name__, {"G_MAVLINK": ("mcsensors.constants.G0", lambda: G0)})
 
 #: What :func:`record` asks for by default.
 STANDARD_MESSAGES = ("RAW_IMU", "SCALED_IMU", "HIGHRES_IMU", "SCALED_PRESSURE", "GPS_RAW_INT",
@@ -104,7 +108,7 @@ STANDARD_MESSAGES = ("RAW_IMU", "SCALED_IMU", "HIGHRES_IMU", "SCALED_PRESSURE", 
 _IMU3 = ("x{}", "y{}", "z{}")
 # message -> list of (output name, source fields, scale)
 _CONVERT = {
-    "SCALED_IMU": [("acc", "acc", G_MAVLINK * 1e-3), ("gyro", "gyro", 1e-3), ("mag", "mag", 1e-3),
+    "SCALED_IMU": [("acc", "acc", G0 * 1e-3), ("gyro", "gyro", 1e-3), ("mag", "mag", 1e-3),
                    ("temp_c", "temperature", 1e-2), ("t_boot", "time_boot_ms", 1e-3)],
     "HIGHRES_IMU": [("acc", "acc", 1.0), ("gyro", "gyro", 1.0), ("mag", "mag", 1.0),
                     ("pressure", "abs_pressure", 100.0), ("pressure_diff", "diff_pressure", 100.0),
@@ -203,13 +207,6 @@ def _mavutil():
     return mavutil
 
 
-def _check_file(path, what):
-    p = Path(path)
-    if not p.is_file():
-        raise FileNotFoundError(f"{p} does not exist (expected {what})")
-    return p
-
-
 # ---- DataFlash ----------------------------------------------------------------------------------
 
 @dataclass
@@ -241,7 +238,8 @@ class DataflashLog:
         return np.column_stack([m[c] for c in cols])
 
 
-def read_dataflash(path, types=None) -> DataflashLog:
+@keyword_only(1)
+def read_dataflash(path, *, types=None) -> DataflashLog:
     """Read an ArduPilot DataFlash ``.bin`` log with :class:`pymavlink.DFReader.DFReader_binary`.
 
     Parameters
@@ -258,7 +256,7 @@ def read_dataflash(path, types=None) -> DataflashLog:
     Examples
     --------
     >>> from mcsensors import datasets
-    >>> log = read_dataflash(datasets.path("imu", "ardupilot_pixhawk_dataflash", "log171.bin"), ["IMU3"])
+    >>> log = read_dataflash(datasets.path("imu", "ardupilot_pixhawk_dataflash", "log171.bin"), types=["IMU3"])
     >>> log.vector("IMU3", "Acc").shape, log.text[0]
     ((11916, 3), 'APM:Copter V3.3-dev (ae3192b8)')
     >>> round(log.params["INS_ACC3OFFS_X"], 4)
@@ -266,7 +264,7 @@ def read_dataflash(path, types=None) -> DataflashLog:
     """
     from pymavlink import DFReader
 
-    p = _check_file(path, "an ArduPilot DataFlash .bin log")
+    p = validation.file(path, "an ArduPilot DataFlash .bin log")
     if p.suffix.lower() == ".tlog":
         raise ValueError(f"{p} is a MAVLink telemetry log: read it with read_tlog")
     log = DFReader.DFReader_binary(str(p), zero_time_base=False)
@@ -380,7 +378,8 @@ def _collect(conn, types, *, count, duration, progress, stop_time, source, idle_
     return messages, stopped_by, {t: len(rs) for t, rs in rows.items()}
 
 
-def read_tlog(path, messages=STANDARD_MESSAGES) -> MavlinkRecording:
+@keyword_only(1)
+def read_tlog(path, *, messages=STANDARD_MESSAGES) -> MavlinkRecording:
     """Read a MAVLink telemetry log ``.tlog`` (QGroundControl, Mission Planner, :func:`record`).
 
     Parameters
@@ -396,7 +395,7 @@ def read_tlog(path, messages=STANDARD_MESSAGES) -> MavlinkRecording:
     """
     mavutil = _mavutil()
 
-    p = _check_file(path, "a MAVLink .tlog")
+    p = validation.file(path, "a MAVLink .tlog")
     if p.suffix.lower() == ".bin":
         raise ValueError(f"{p} is a DataFlash log: read it with read_dataflash")
     conn = mavutil.mavlink_connection(str(p), notimestamps=False)
@@ -542,7 +541,7 @@ def simulate_vehicle(port: int, *, duration: float = 5.0, rate_hz: float = 50.0,
         raise ValueError("pass rng=np.random.default_rng(seed): the simulated sensors' noise is random")
     conn = mavutil.mavlink_connection(f"udpout:{host}:{port}", source_system=1, source_component=1)
     mav = conn.mav
-    g = G_MAVLINK
+    g = G0
     acc_true = np.array([0.05, -0.02, -g])
     gyro_bias = np.array([0.002, -0.001, 0.0005])
     mag_true = np.array([0.30, -0.03, 0.45])      # gauss, FRD, roughly Beijing

@@ -9,6 +9,7 @@ import pytest
 
 from mcsensors import datasets
 from mcsensors import mavlink
+from mcsensors.constants import G0
 
 LOG = ("imu", "ardupilot_pixhawk_dataflash", "log171.bin")
 
@@ -42,7 +43,7 @@ class _Vehicle:
 
 @pytest.fixture(scope="module")
 def dataflash():
-    return mavlink.read_dataflash(datasets.path(*LOG), ["IMU", "IMU2", "IMU3", "BARO", "MAG"])
+    return mavlink.read_dataflash(datasets.path(*LOG), types=["IMU", "IMU2", "IMU3", "BARO", "MAG"])
 
 
 def test_dataflash_arrays_units_and_parameters(dataflash):
@@ -61,6 +62,20 @@ def test_dataflash_arrays_units_and_parameters(dataflash):
     assert set(dataflash.messages) == {"IMU", "IMU2", "IMU3", "BARO", "MAG"}
 
 
+def test_old_spellings_warn(tmp_path):
+    with pytest.warns(DeprecationWarning, match=r"^mcsensors: mcsensors\.mavlink\.G_MAVLINK is deprecated.*"
+                                                r"use mcsensors\.constants\.G0$"):
+        assert mavlink.G_MAVLINK == G0 == 9.80665
+    with pytest.warns(DeprecationWarning, match=r"use read_dataflash\(path, types=\['IMU3'\]\)"):
+        log = mavlink.read_dataflash(datasets.path(*LOG), ["IMU3"])
+    assert set(log.messages) == {"IMU3"}
+    with pytest.warns(DeprecationWarning, match=r"use read_tlog\(path, messages=\['RAW_IMU'\]\)"):
+        with pytest.raises(FileNotFoundError, match=r"none\.tlog does not exist \(expected a MAVLink \.tlog\)$"):
+            mavlink.read_tlog(tmp_path / "none.tlog", ["RAW_IMU"])
+    with pytest.raises(AttributeError, match="has no attribute 'G_NOTHING'"):
+        mavlink.G_NOTHING  # noqa: B018
+
+
 def test_dataflash_error_paths(tmp_path, dataflash):
     with pytest.raises(FileNotFoundError, match="does not exist"):
         mavlink.read_dataflash(tmp_path / "none.bin")
@@ -73,6 +88,8 @@ def test_dataflash_error_paths(tmp_path, dataflash):
         dataflash.vector("BARO", "Acc")
 
 
+# datasets.py:712 still passes types by position until the lead applies WP5's merge note; then drop this mark
+@pytest.mark.filterwarnings(r"ignore:mcsensors. read_dataflash\(path, \[:DeprecationWarning")
 def test_loader_gives_the_course_arrays():
     log = datasets.load_ardupilot_pixhawk_dataflash()
     assert [im.acc.shape for im in log.imu] == [(11916, 3)] * 3
@@ -103,10 +120,10 @@ def test_record_stops_at_count_with_the_right_units(tmp_path):
     assert took < 3.5
     hi, sc = rec.imu("HIGHRES_IMU"), rec.imu("SCALED_IMU")
     # the vehicle's accelerometer reads (0.05, -0.02, -g) + 0.02 m/s² noise
-    np.testing.assert_allclose(hi.acc.mean(axis=0), [0.05, -0.02, -mavlink.G_MAVLINK], atol=0.02)
+    np.testing.assert_allclose(hi.acc.mean(axis=0), [0.05, -0.02, -G0], atol=0.02)
     # mG → m/s² and mrad/s → rad/s: SCALED_IMU agrees with HIGHRES_IMU to its rounding
     n = min(len(hi.t), len(sc.t))
-    assert np.abs(sc.acc[:n] - hi.acc[:n]).max() < 0.6 * mavlink.G_MAVLINK * 1e-3
+    assert np.abs(sc.acc[:n] - hi.acc[:n]).max() < 0.6 * G0 * 1e-3
     assert np.abs(sc.gyro[:n] - hi.gyro[:n]).max() < 0.6e-3
     assert np.all(np.abs(sc.temp_c - 35) < 1)                                 # c°C → °C
     p = rec["SCALED_PRESSURE"]["pressure"]
@@ -158,7 +175,7 @@ def test_ctrl_c_stops_cleanly_and_keeps_what_was_recorded():
     msgs, stopped_by, counts = mavlink._collect(Conn(), ["SCALED_IMU"], count=None, duration=None,
                                                 progress=True, stop_time=True, source="test")
     assert stopped_by == "interrupt" and counts == {"SCALED_IMU": 5}
-    np.testing.assert_allclose(msgs["SCALED_IMU"]["acc"][:, 2], -mavlink.G_MAVLINK)
+    np.testing.assert_allclose(msgs["SCALED_IMU"]["acc"][:, 2], -G0)
     np.testing.assert_allclose(msgs["SCALED_IMU"]["t_boot"], [0.02, 0.04, 0.06, 0.08, 0.1])
 
 
@@ -252,7 +269,7 @@ def test_record_from_a_serial_port():
     assert not th.is_alive()
     assert rec.stopped_by == "count" and rec.counts == {"SCALED_IMU": 30} and rec.sysid == 7
     imu = rec.imu()
-    np.testing.assert_allclose(imu.acc[0], np.array([10, -20, -1000]) * mavlink.G_MAVLINK * 1e-3)
+    np.testing.assert_allclose(imu.acc[0], np.array([10, -20, -1000]) * G0 * 1e-3)
     np.testing.assert_allclose(imu.gyro[0], [1e-3, 2e-3, 3e-3])
     np.testing.assert_allclose(imu.mag[0], [0.3, 0.0, 0.45])
     np.testing.assert_allclose(imu.temp_c, 31.5)
