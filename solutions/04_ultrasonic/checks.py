@@ -56,12 +56,13 @@ def t2(c):
     got_t = c.call("tilt_error", h, th, ph)
     got_T = c.call("temperature_error", h, np.full(20, 31.0), 18.0)
     c.close("tilt_error(h, theta, phi)", got_t, ultrasonic.tilt_error(h, th, ph), rtol=1e-9, atol=1e-12)
-    c.close("temperature_error(d, 31, 18)", got_T, ultrasonic.temperature_error(h, 31.0, 18.0), rtol=1e-9,
-            atol=1e-12)
+    c.close("temperature_error(d, 31, 18)", got_T, ultrasonic.temperature_error(h, 31.0, assumed_temp_c=18.0),
+            rtol=1e-9, atol=1e-12)
     th0, ph0 = np.deg2rad(12.0), np.deg2rad(8.0)
     c.close("err_tilt", c.value("err_tilt"), ultrasonic.tilt_error(1.5, th0, ph0), rtol=1e-6)
     c.close("err_temp", c.value("err_temp"),
-            ultrasonic.temperature_error(ultrasonic.range_from_height(-1.5, th0, ph0), 35.0, 20.0), rtol=1e-4)
+            ultrasonic.temperature_error(ultrasonic.range_from_height(-1.5, th0, ph0), 35.0,
+                                         assumed_temp_c=20.0), rtol=1e-4)
     c.close("tilt_for_1cm (deg)", c.value("tilt_for_1cm"), np.degrees(np.arccos(1.5 / 1.51)), rtol=1e-4)
 
 

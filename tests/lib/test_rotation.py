@@ -24,3 +24,15 @@ def test_round_trip_many():
 def test_bad_shape():
     with pytest.raises(ValueError, match="shape"):
         matrix_to_euler(np.eye(2))
+
+
+def test_r_is_body_to_earth_as_the_naming_table_says():
+    # v_e = R v_b (FRD → NED): the body z axis seen from the earth has down component cos θ cos φ,
+    # the tilt that ultrasonic and laser divide by; and gravity in the body frame is Rᵀ (0, 0, g).
+    rng = np.random.default_rng(1)
+    for psi, theta, phi in rng.uniform(-0.6, 0.6, (20, 3)):
+        R = euler_to_matrix(psi, theta, phi)
+        assert (R @ [0, 0, 1])[2] == pytest.approx(np.cos(theta) * np.cos(phi))
+        np.testing.assert_allclose(R.T @ [0, 0, 9.8], 9.8 * np.array(
+            [-np.sin(theta), np.cos(theta) * np.sin(phi), np.cos(theta) * np.cos(phi)]), atol=1e-12)
+        np.testing.assert_allclose(R.T @ R, np.eye(3), atol=1e-12)
