@@ -26,9 +26,9 @@ from timing import best_of
 
 
 
-def loop_valid(d, min_range, max_range, max_jump, window=9, min_support=0.5):
+def loop_valid(d, min_range, max_range, max_jump, window_samples=9, min_support=0.5):
     ok = (d > min_range) & (d < max_range)
-    half = window // 2
+    half = window_samples // 2
     out = ok.copy()
     for i in range(len(d)):
         sl = slice(max(i - half, 0), i + half + 1)
@@ -52,7 +52,8 @@ def speed(quick):
         tr = ultrasonic.simulate_trajectory(n / 20, 20.0, max_tilt_deg=30.0, rng=rng)
         log = ultrasonic.simulate_sonar(tr.t, tr.height, tr.theta, tr.phi, surface="grass", beam_half_angle=0.0,
                                         max_range=6.0, spike_prob=0.05, rng=rng)
-        ours = best_of(lambda: ultrasonic.valid_readings(log.d, min_range=0.2, max_range=6.0, max_jump=0.3))
+        ours = best_of(lambda: ultrasonic.valid_readings(log.d, min_range=0.2, max_range=6.0, max_jump=0.3,
+                                                         window_samples=9))
         base = best_of(lambda: loop_valid(log.d, 0.2, 6.0, 0.3), 1)
         same = np.array_equal(ultrasonic.valid_readings(log.d, min_range=0.2, max_range=6.0, max_jump=0.3),
                               loop_valid(log.d, 0.2, 6.0, 0.3))
