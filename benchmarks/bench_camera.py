@@ -33,8 +33,8 @@ def main():
     cv2.setNumThreads(1)
     data = datasets.load_opencv_left_9x6()
     ref = data.reference
-    t_det, det = best(lambda: camera.detect_corners(data.paths, data.pattern_size), 3)
-    board = camera.board_points(data.pattern_size, data.square_size)
+    t_det, det = best(lambda: camera.detect_corners(data.paths, pattern_size=data.pattern_size), 3)
+    board = camera.board_points(pattern_size=data.pattern_size, square_size=data.square_size)
     obj = [board] * len(det.image_points)
     size = det.image_size
 
@@ -123,7 +123,7 @@ def render_hd_views(folder, n=29, seed=7):
 def plain_pipeline(paths, flags):
     """OpenCV as a user writes it: read, findChessboardCorners, cornerSubPix, calibrateCamera."""
     crit = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 30, 1e-3)
-    board = camera.board_points(HD_PATTERN, HD_SQUARE).astype(np.float32)
+    board = camera.board_points(pattern_size=HD_PATTERN, square_size=HD_SQUARE).astype(np.float32)
     obj, img = [], []
     for p in paths:
         g = cv2.imread(str(p), cv2.IMREAD_GRAYSCALE)
@@ -159,7 +159,7 @@ def hd_main(n=29, repeat=2):
             runs = {}
             for workers in (1, None):
                 runs[workers] = best(lambda: camera.calibrate_chessboard(
-                    paths, HD_PATTERN, HD_SQUARE, workers=workers, progress=False), repeat)
+                    paths, pattern_size=HD_PATTERN, square_size=HD_SQUARE, workers=workers, progress=False), repeat)
         print(f"{'pipeline':58s} {'time s':>7s} {'plain/this':>10s} {'boards':>7s} {'|fx-true|/fx':>12s}")
         print(f"{'plain: findChessboardCorners + cornerSubPix + calibrate':58s} {t_plain:7.2f} {1.0:10.2f} "
               f"{n_plain:3d}/{n} {abs(K_plain[0, 0] - HD_K[0, 0]) / HD_K[0, 0]:12.1e}")

@@ -3,7 +3,8 @@
 The lecture's measurement model takes a point ``P`` through three transforms:
 
 1. earth frame → camera frame, a rotation and a translation
-   (``R``, ``T``: ``ᶜP = R ᵉP + T``);
+   (``R_ce``, ``T_ce``, "camera from earth": ``ᶜP = R_ce ᵉP + T_ce``, OpenCV's convention;
+   the lecture writes them ``R``, ``T``);
 2. camera frame → image plane, the central projection with focal length ``f``:
 
    .. math:: P_{x_i} = \\frac{f P_{x_c}}{P_{z_c}}, \\qquad
@@ -42,9 +43,12 @@ views of a target with known intrinsics and pose, for tests and benchmarks.
 
 Conventions: points are rows, ``(N, 3)`` in metres (``(N, 2)`` pixels in the
 image); the camera frame has ``x`` right, ``y`` down, ``z`` along the optical
-axis (OpenCV's); ``R`` rotates earth-frame coordinates into the camera frame
+axis (OpenCV's); ``R_ce`` rotates earth-frame coordinates into the camera frame
 and may be given as a 3×3 matrix or as a rotation vector (Rodrigues, as
-OpenCV's ``rvec``); image sizes are ``(width, height)`` in pixels.
+OpenCV's ``rvec``). A bare ``R`` in mcsensors means body → earth, hence the frame
+suffixes here; the old keywords ``R=``, ``T=`` still work for one release, with a
+warning. ``rvecs``/``tvecs`` of a :class:`CameraCalibration` keep OpenCV's names (board → camera).
+Image sizes are ``(width, height)`` in pixels.
 """
 
 from __future__ import annotations
@@ -54,10 +58,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from scipy.optimize import least_squares
 from scipy.spatial.transform import Rotation
 
-from .optimize import levenberg_marquardt
+from . import validation
+from ._compat import keyword_only, renamed, warn_deprecated
+from .optimize import SOLVERS, solve
+from .results import FitResult
 
 __all__ = [
     "CameraCalibration",
@@ -89,7 +95,7 @@ __all__ = [
 
 #: Names of the distortion coefficients, OpenCV's order.
 DIST_NAMES = ("k1", "k2", "p1", "p2", "k3")
-#: Names of the entries of :attr:`CameraCalibration.std_intrinsics`.
+#: Names of the parameters of a :class:`CameraCalibration` (``params``, ``std``), OpenCV's order.
 STD_NAMES = ("fx", "fy", "cx", "cy", *DIST_NAMES)
 
 # Relative RMS residual of a per-view homography above which the object and
@@ -203,8 +209,12 @@ def intrinsic_matrix(*, u_0, v_0, alpha_x=None, alpha_y=None, f=None, dX=None, d
     return np.array([[alpha_x, 0.0, u_0], [0.0, alpha_y, v_0], [0.0, 0.0, 1.0]], dtype=float)
 
 
-def earth_to_camera(P_e, R, T) -> np.ndarray:
-    """Transform (1): ``ᶜP = R ᵉP + T`` for points in rows, ``(N, 3)``.
+@renamed(R="R_ce", T="T_ce")
+def earth_to_camera(P_e, R_ce, T_ce) -> np.ndarray:
+    """Transform (1): ``ᶜP = R_ce ᵉP + T_ce`` for points in rows, ``(N, 3)``.
+
+    ``R_ce`` (3×3 matrix or rotation vector) rotates earth-frame coordinates into the
+    camera frame; ``T_ce`` (m) is the earth origin in the camera frame.
 
     Examples
     --------
@@ -213,10 +223,10 @@ def earth_to_camera(P_e, R, T) -> np.ndarray:
            [1., 0., 2.]])
     """
     P = _points(P_e, 3, "P_e")
-    T = np.asarray(T, dtype=float).ravel()
+    T = np.asarray(T_ce, dtype=float).ravel()
     if T.shape != (3,):
-        raise ValueError(f"T should be a translation of length 3 (m), got shape {np.shape(T)}")
-    return P @ rotation_matrix(R).T + T
+        raise ValueError(f"T should be a translation of length 3 (m), got shape {np.shape(T_ce)}")
+    return P @ rotation_matrix(R_ce).T + T
 
 
 def _divide_by_depth(P_c, behind):
@@ -236,7 +246,8 @@ def _divide_by_depth(P_c, behind):
     return x
 
 
-def camera_to_image(P_c, f, behind: str = "raise") -> np.ndarray:
+@keyword_only(2)
+def camera_to_image(P_c, f, *, behind: str = "raise") -> np.ndarray:
     """Transform (2): ``P_x_i = f P_x_c / P_z_c``, ``P_y_i = f P_y_c / P_z_c`` (m on the image plane).
 
     Points with ``P_z_c <= 0`` raise ``ValueError`` (``behind="raise"``) or give NaN (``"nan"``).
@@ -288,7 +299,8 @@ def _distort(x, d):
     return np.column_stack([xd, yd])
 
 
-def undistort(x_d, dist, iterations: int = 20, tol: float = 1e-12) -> np.ndarray:
+@keyword_only(2)
+def undistort(x_d, dist, *, iterations: int = 20, tol: float = 1e-12) -> np.ndarray:
     """Invert :func:`distort`: the normalised coordinates whose distorted image is ``x_d``.
 
     Newton's method on the 2×2 system of each point, started at ``x_d``.
@@ -334,8 +346,10 @@ def undistort(x_d, dist, iterations: int = 20, tol: float = 1e-12) -> np.ndarray
     return x
 
 
-def project(P_e, K, R=None, T=None, dist=None, behind: str = "raise") -> np.ndarray:
-    """Project 3-D points to pixels in one call: ``s [u v 1]ᵀ = K [R T] [ᵉP 1]ᵀ`` (plus distortion).
+@renamed(R="R_ce", T="T_ce")
+@keyword_only(2)
+def project(P_e, K, *, R_ce=None, T_ce=None, dist=None, behind: str = "raise") -> np.ndarray:
+    """Project 3-D points to pixels in one call: ``s [u v 1]ᵀ = K [R_ce T_ce] [ᵉP 1]ᵀ`` (plus distortion).
 
     Parameters
     ----------
@@ -343,9 +357,9 @@ def project(P_e, K, R=None, T=None, dist=None, behind: str = "raise") -> np.ndar
         Points in the earth (world, board) frame (m).
     K : array_like, shape (3, 3)
         Intrinsic matrix ``[[α_x, 0, u_0], [0, α_y, v_0], [0, 0, 1]]``.
-    R : array_like, shape (3, 3) or (3,), optional
+    R_ce : array_like, shape (3, 3) or (3,), optional
         Rotation earth → camera (matrix or rotation vector); default identity.
-    T : array_like, shape (3,), optional
+    T_ce : array_like, shape (3,), optional
         Translation (m): the earth origin in the camera frame; default zero.
     dist : array_like, optional
         ``[k1, k2, p1, p2, k3]`` (or a prefix); default none.
@@ -362,13 +376,13 @@ def project(P_e, K, R=None, T=None, dist=None, behind: str = "raise") -> np.ndar
     >>> K = intrinsic_matrix(alpha_x=800, alpha_y=800, u_0=320, v_0=240)
     >>> project([[0.1, -0.05, 2.0]], K)
     array([[360., 220.]])
-    >>> project([[0.1, -0.05, 0.0]], K, T=[0, 0, 4.0])   # twice as far: half the offset
+    >>> project([[0.1, -0.05, 0.0]], K, T_ce=[0, 0, 4.0])   # twice as far: half the offset
     array([[340., 230.]])
     """
     K = _matrix_K(K)
     P = _points(P_e, 3, "P_e")
-    if R is not None or T is not None:
-        P = earth_to_camera(P, np.eye(3) if R is None else R, np.zeros(3) if T is None else T)
+    if R_ce is not None or T_ce is not None:
+        P = earth_to_camera(P, np.eye(3) if R_ce is None else R_ce, np.zeros(3) if T_ce is None else T_ce)
     x = _divide_by_depth(P, behind)
     d = _dist(dist)
     if d.any():
@@ -376,7 +390,8 @@ def project(P_e, K, R=None, T=None, dist=None, behind: str = "raise") -> np.ndar
     return x @ K[:2, :2].T + K[:2, 2]
 
 
-def undistort_points(uv, K, dist, new_K=None) -> np.ndarray:
+@keyword_only(3)
+def undistort_points(uv, K, dist, *, new_K=None) -> np.ndarray:
     """Pixels with the distortion removed: where the points would be seen by the ideal camera ``new_K``.
 
     Examples
@@ -395,7 +410,8 @@ def undistort_points(uv, K, dist, new_K=None) -> np.ndarray:
     return x @ new_K[:2, :2].T + new_K[:2, 2]
 
 
-def undistort_image(image, K, dist, new_K=None, interpolation: str = "linear") -> np.ndarray:
+@keyword_only(3)
+def undistort_image(image, K, dist, *, new_K=None, interpolation: str = "linear") -> np.ndarray:
     """The image the ideal pinhole camera ``new_K`` (default ``K``) would have taken.
 
     For every output pixel the model is run forwards (normalise with ``new_K``,
@@ -605,24 +621,25 @@ def intrinsics_from_homographies(homographies, image_size=None) -> np.ndarray:
 
 
 def extrinsics_from_homography(H, K) -> tuple[np.ndarray, np.ndarray]:
-    """``R``, ``T`` of one view from its homography: ``[r1 r2 T] = λ K⁻¹ H``, ``r3 = r1 × r2``.
+    """``R_ce``, ``T_ce`` of one view from its homography: ``[r1 r2 T_ce] = λ K⁻¹ H``, ``r3 = r1 × r2``.
 
     The sign of ``λ`` puts the board in front of the camera; the estimate is
     made an exact rotation by SVD (the closest in Frobenius norm).
 
     Returns
     -------
-    R : ndarray, shape (3, 3)
-    T : ndarray, shape (3,)
-        In the units of the plane coordinates used for ``H``.
+    R_ce : ndarray, shape (3, 3)
+        Rotation from the board (earth) frame into the camera frame.
+    T_ce : ndarray, shape (3,)
+        The board origin in the camera frame, in the units of the plane coordinates used for ``H``.
 
     Examples
     --------
     >>> K = intrinsic_matrix(alpha_x=500, alpha_y=500, u_0=320, v_0=240)
     >>> R0, T0 = rotation_matrix([0.2, -0.1, 0.05]), np.array([0.1, -0.05, 0.8])
     >>> H = K @ np.c_[R0[:, :2], T0]
-    >>> R, T = extrinsics_from_homography(H, K)
-    >>> np.allclose(R, R0), np.allclose(T, T0)
+    >>> R_ce, T_ce = extrinsics_from_homography(H, K)
+    >>> np.allclose(R_ce, R0), np.allclose(T_ce, T0)
     (True, True)
     """
     K = np.asarray(K, dtype=float)
@@ -642,24 +659,58 @@ def extrinsics_from_homography(H, K) -> tuple[np.ndarray, np.ndarray]:
 
 # ---- the result ---------------------------------------------------------------------------
 
+class _ViewResiduals(np.ndarray):
+    """The stacked residuals ``(N_points, 2)``, still callable as the old ``residuals(view)`` method.
+
+    For one release only: ``cal.residuals(k)`` warns and returns ``cal.view_residuals(k)``.
+    """
+
+    def __array_finalize__(self, obj):
+        self._offsets = getattr(obj, "_offsets", None)
+
+    def __call__(self, view: int) -> np.ndarray:
+        warn_deprecated("CameraCalibration.residuals(view)", "CameraCalibration.view_residuals(view)")
+        return _view_slice(np.asarray(self), self._offsets, view)
+
+
+def _view_slice(r, offsets, view):
+    """Rows of view ``view`` (negative counts from the end) of the stacked residuals ``r``."""
+    n = 0 if offsets is None else len(offsets) - 1
+    if not -n <= view < n:
+        raise IndexError(f"view {view} is out of range: the residuals hold {n} views")
+    k = int(view) % n
+    return r[offsets[k]:offsets[k + 1]]
+
+
 @dataclass
-class CameraCalibration:
+class CameraCalibration(FitResult):
     """Result of a camera calibration (:func:`zhang`, :func:`calibrate_opencv`, :func:`calibrate_chessboard`).
 
     Attributes
     ----------
-    K : ndarray (3, 3)
-        Intrinsic matrix ``[[α_x, 0, u_0], [0, α_y, v_0], [0, 0, 1]]`` (pixels).
-    dist : ndarray (5,)
-        ``[k1, k2, p1, p2, k3]``.
+    params : ndarray (9,)
+        ``fx fy cx cy k1 k2 p1 p2 k3`` (``names`` = :data:`STD_NAMES`), pixels and unitless.
+    std : ndarray (9,)
+        Their 1σ (``inf`` for coefficients held at zero by ``n_dist``). :func:`zhang` computes
+        them from ``σ² (JᵀJ)⁻¹``; :func:`calibrate_opencv` takes OpenCV's ``stdDeviationsIntrinsics``.
+    covariance : ndarray (9, 9)
+        Of ``params``, from the Jacobian of the reprojection errors at the solution (NaN rows and
+        columns for the fixed coefficients). For OpenCV's calibrations it is scaled to OpenCV's 1σ.
+    residuals : ndarray (N_points, 2)
+        Reprojection errors ``projected − detected`` of every point of every view, in the
+        order of ``used`` (pixels); :meth:`view_residuals` gives one view's.
     rms : float
-        Overall reprojection error, ``sqrt(Σ ‖e‖² / number of points)`` (pixels), as OpenCV reports it.
+        Overall reprojection error ``sqrt(Σ ‖e‖² / number of points)`` (pixels), as OpenCV
+        reports it (the base's ``sqrt(mean_k ‖r_k‖²)`` over the rows of ``residuals``).
+    K : ndarray (3, 3)
+        Intrinsic matrix ``[[α_x, 0, u_0], [0, α_y, v_0], [0, 0, 1]]`` (pixels), from ``params``.
+    dist : ndarray (5,)
+        ``[k1, k2, p1, p2, k3]``, from ``params``.
     per_view_rms : ndarray (n_views,)
-        The same per view.
-    std_intrinsics : ndarray (9,)
-        1σ of ``fx fy cx cy k1 k2 p1 p2 k3`` (:data:`STD_NAMES`); 0 for fixed ones.
+        The RMS of each view.
     rvecs, tvecs : ndarray (n_views, 3)
-        Extrinsics of each view: rotation vector and translation (m) of the board in the camera frame.
+        Extrinsics of each view (OpenCV's names): rotation vector and translation (m) of the board
+        in the camera frame, the ``R_ce``, ``T_ce`` of :func:`project`.
     image_size : (width, height)
     used : list of str
         Names of the views used, in the order of ``rvecs``.
@@ -669,50 +720,81 @@ class CameraCalibration:
         The correspondences per used view, ``(N, 3)`` m and ``(N, 2)`` pixels.
     method : str
         ``"zhang"`` or ``"opencv"``.
+
+    Examples
+    --------
+    >>> cal = CameraCalibration(params=np.array([536.0, 536.0, 320.0, 240.0, -0.28, 0.1, 0, 0, 0]),
+    ...                         names=STD_NAMES, image_size=(640, 480), method="opencv")
+    >>> cal.K[0], cal.dist[:2]
+    (array([536.,   0., 320.]), array([-0.28,  0.1 ]))
+    >>> CameraCalibration.from_dict(cal.to_dict()).image_size
+    (640, 480)
     """
 
-    K: np.ndarray
-    dist: np.ndarray
-    rms: float
-    per_view_rms: np.ndarray
-    std_intrinsics: np.ndarray
-    rvecs: np.ndarray
-    tvecs: np.ndarray
-    image_size: tuple
-    used: list
+    per_view_rms: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    rvecs: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    tvecs: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    image_size: tuple = ()
+    used: list = field(default_factory=list)
     rejected: list = field(default_factory=list)
     object_points: list = field(default_factory=list, repr=False)
     image_points: list = field(default_factory=list, repr=False)
     method: str = ""
 
+    _saved = ("image_size", "method")
+    _rms_unit = "px"
+
+    def __post_init__(self):
+        self.image_size = tuple(self.image_size)
+        offsets = np.cumsum([0, *(len(x) for x in self.image_points)])
+        self.residuals = np.asarray(self.residuals, dtype=float).view(_ViewResiduals)
+        self.residuals._offsets = offsets
+
+    @property
+    def K(self) -> np.ndarray:
+        fx, fy, cx, cy = (float(v) for v in self.params[:4])
+        return np.array([[fx, 0.0, cx], [0.0, fy, cy], [0.0, 0.0, 1.0]])
+
+    @property
+    def dist(self) -> np.ndarray:
+        return np.asarray(self.params[4:9], dtype=float).copy()
+
     @property
     def fx(self) -> float:
-        return float(self.K[0, 0])
+        return float(self.params[0])
 
     @property
     def fy(self) -> float:
-        return float(self.K[1, 1])
+        return float(self.params[1])
 
     @property
     def cx(self) -> float:
-        return float(self.K[0, 2])
+        return float(self.params[2])
 
     @property
     def cy(self) -> float:
-        return float(self.K[1, 2])
+        return float(self.params[3])
+
+    @property
+    def std_intrinsics(self) -> np.ndarray:
+        """Deprecated spelling of ``std``; as before, 0 (not ``inf``) for fixed coefficients."""
+        warn_deprecated("CameraCalibration.std_intrinsics", "CameraCalibration.std")
+        std = np.asarray(self.std, dtype=float)
+        return np.where(np.isinf(std), 0.0, std)
 
     def reproject(self, view: int) -> np.ndarray:
         """Pixels of view ``view``'s object points through the calibrated model, ``(N, 2)``."""
-        return project(self.object_points[view], self.K, self.rvecs[view], self.tvecs[view], self.dist)
+        return project(self.object_points[view], self.K, R_ce=self.rvecs[view], T_ce=self.tvecs[view],
+                       dist=self.dist)
 
-    def residuals(self, view: int) -> np.ndarray:
-        """Reprojection errors ``projected − detected`` of one view, ``(N, 2)`` pixels."""
-        return self.reproject(view) - self.image_points[view]
+    def view_residuals(self, view: int) -> np.ndarray:
+        """Reprojection errors ``projected − detected`` of one view, ``(N, 2)`` pixels (rows of ``residuals``)."""
+        return _view_slice(np.asarray(self.residuals), self.residuals._offsets, view)
 
     def as_dict(self) -> dict:
-        """``fx fy cx cy k1 k2 p1 p2 k3 rms`` as plain floats (a row of a comparison table)."""
-        return {"fx": self.fx, "fy": self.fy, "cx": self.cx, "cy": self.cy,
-                **dict(zip(DIST_NAMES, map(float, self.dist))), "rms": float(self.rms)}
+        """Deprecated: ``fx fy cx cy k1 k2 p1 p2 k3 rms`` as plain floats; use ``to_dict()``."""
+        warn_deprecated("CameraCalibration.as_dict()", "CameraCalibration.to_dict() (params by name, and rms)")
+        return {**dict(zip(STD_NAMES, map(float, self.params))), "rms": float(self.rms)}
 
 
 def _check_views(object_points, image_points, image_size, names):
@@ -765,9 +847,85 @@ def _flags_n_dist(n_dist):
 
 
 def _rms(errors_per_view):
-    sq = [np.sum(e ** 2) for e in errors_per_view]
-    n = [len(e) for e in errors_per_view]
-    return float(np.sqrt(sum(sq) / sum(n))), np.sqrt(np.array(sq) / np.array(n))
+    """Per-view RMS reprojection errors (pixels)."""
+    return np.array([np.sqrt(np.sum(e ** 2) / len(e)) for e in errors_per_view])
+
+
+class _Reprojection:
+    """Reprojection errors of all views over ``fx fy cx cy``, ``n_dist`` coefficients and the extrinsics.
+
+    The parameter vector is ``[f (fx, fy or one shared), cx, cy, dist[:n_dist], (rvec, tvec) per view]``.
+    The Jacobian is by central differences, exploiting that a view's extrinsics move only its
+    own points (15 evaluations per Jacobian whatever the number of views).
+    """
+
+    def __init__(self, O, I, n_dist, fix_aspect_ratio):
+        self.n = len(O)
+        self.X = np.vstack(O)
+        self.uv = np.vstack(I)
+        self.view = np.repeat(np.arange(self.n), [len(o) for o in O])
+        self.n_dist, self.fix = n_dist, fix_aspect_ratio
+        self.n_f = 1 if fix_aspect_ratio else 2
+        self.n_in = self.n_f + 2 + n_dist
+
+    def pack(self, fx, fy, cx, cy, d, rv, tv):
+        f = [np.sqrt(fx * fy)] if self.fix else [fx, fy]
+        return np.r_[f, cx, cy, d[:self.n_dist], np.column_stack([rv, tv]).ravel()]
+
+    def unpack(self, p):
+        n_f, n_in = self.n_f, self.n_in
+        f = p[:n_f]
+        fx, fy = (f[0], f[0]) if self.fix else (f[0], f[1])
+        cx, cy = p[n_f], p[n_f + 1]
+        d = np.r_[p[n_f + 2:n_in], np.zeros(5 - self.n_dist)]
+        ex = p[n_in:].reshape(self.n, 6)
+        return fx, fy, cx, cy, d, ex[:, :3], ex[:, 3:]
+
+    def residual(self, p):
+        fx, fy, cx, cy, d, rv, tv = self.unpack(p)
+        Rm = Rotation.from_rotvec(rv).as_matrix()
+        Pc = np.einsum("kij,kj->ki", Rm[self.view], self.X) + tv[self.view]
+        x = _distort(Pc[:, :2] / Pc[:, 2:], d)
+        return (np.column_stack([fx * x[:, 0] + cx, fy * x[:, 1] + cy]) - self.uv).ravel()
+
+    def jac(self, p):
+        residual, view, n, n_in = self.residual, self.view, self.n, self.n_in
+        J = np.zeros((2 * len(self.X), p.size))
+        for j in range(n_in):
+            h = 1e-6 * max(1.0, abs(p[j]))
+            e = np.zeros_like(p)
+            e[j] = h
+            J[:, j] = (residual(p + e) - residual(p - e)) / (2 * h)
+        rows = np.arange(2 * len(self.X))
+        owner = np.repeat(view, 2)
+        for j in range(6):
+            cols = n_in + 6 * np.arange(n) + j
+            h = 1e-6 * np.maximum(1.0, np.abs(p[cols]))
+            e = np.zeros_like(p)
+            e[cols] = h
+            J[rows, n_in + 6 * owner + j] = (residual(p + e) - residual(p - e)) / (2 * h[owner])
+        return J
+
+    def intrinsic_covariance(self, cov):
+        """The 9×9 covariance of ``fx fy cx cy k1 k2 p1 p2 k3`` from that of the parameter vector.
+
+        A shared focal length fills both ``fx`` and ``fy``; coefficients held at zero get NaN.
+        """
+        where = [0, 0 if self.fix else 1, self.n_f, self.n_f + 1,
+                 *range(self.n_f + 2, self.n_in), *[-1] * (5 - self.n_dist)]
+        where = np.array(where)
+        # pinv of the badly scaled JᵀJ is symmetric only to ~1e-5; the mean keeps the diagonal exactly
+        out = (cov[np.ix_(where, where)] + cov[np.ix_(where, where)].T) / 2
+        fixed = where < 0
+        out[fixed, :] = np.nan
+        out[:, fixed] = np.nan
+        return out
+
+
+def _std(cov9):
+    """1σ from a 9×9 covariance: ``inf`` where it is NaN (fixed coefficients)."""
+    d = np.diag(cov9)
+    return np.where(np.isnan(d), np.inf, np.sqrt(np.clip(d, 0, None)))
 
 
 def _check_plausible(K, image_size, rms, method):
@@ -788,15 +946,17 @@ def zhang(object_points, image_points, image_size, *, n_dist: int = 5, fix_aspec
     1. a homography per view by the normalised DLT (:func:`homography`);
     2. ``K`` from the image of the absolute conic (:func:`intrinsics_from_homographies`),
        skew then set to zero (as OpenCV);
-    3. ``R``, ``T`` of each view (:func:`extrinsics_from_homography`), distortion zero;
+    3. ``R_ce``, ``T_ce`` of each view (:func:`extrinsics_from_homography`), distortion zero;
     4. Levenberg–Marquardt (the course's own, :func:`mcsensors.optimize.levenberg_marquardt`,
        or MINPACK's) on the reprojection errors of all points over ``fx fy cx cy``, the first ``n_dist``
        of ``k1 k2 p1 p2 k3`` and the 6 extrinsics of every view. The Jacobian is
        by central differences, exploiting that a view's extrinsics move only its
        own points (15 evaluations per Jacobian whatever the number of views).
 
-    The 1σ of the intrinsics come from ``σ² (JᵀJ)⁻¹`` with ``σ²`` the residual
-    variance, as OpenCV computes them.
+    The 1σ of the intrinsics (``std``) and their ``covariance`` come from ``σ² (JᵀJ)⁻¹``
+    with ``σ²`` the residual variance, as OpenCV computes them. A fit that stops on
+    ``max_iter`` warns (:class:`mcsensors.optimize.ConvergenceWarning`) and has
+    ``converged`` False.
 
     Parameters
     ----------
@@ -829,19 +989,19 @@ def zhang(object_points, image_points, image_size, *, n_dist: int = 5, fix_aspec
     --------
     >>> rng = np.random.default_rng(0)
     >>> K = intrinsic_matrix(alpha_x=540, alpha_y=535, u_0=330, v_0=240)
-    >>> board = board_points((9, 6), 0.025)
+    >>> board = board_points(pattern_size=(9, 6), square_size=0.025)
     >>> obj, img = [], []
     >>> for r in ([0.3, -0.2, 0.0], [-0.3, 0.1, 0.3], [0.1, 0.4, -0.2], [0.45, 0.0, 0.1]):
-    ...     uv = project(board, K, r, [-0.1, -0.06, 0.4], dist=[-0.2, 0.05])
+    ...     uv = project(board, K, R_ce=r, T_ce=[-0.1, -0.06, 0.4], dist=[-0.2, 0.05])
     ...     obj.append(board); img.append(uv + rng.normal(0, 0.1, uv.shape))
     >>> cal = zhang(obj, img, (640, 480))
     >>> err = np.array([cal.fx, cal.fy, cal.cx, cal.cy]) - [540, 535, 330, 240]
-    >>> bool(np.all(np.abs(err) < 3 * cal.std_intrinsics[:4])), bool(cal.rms < 0.2)
-    (True, True)
+    >>> bool(np.all(np.abs(err) < 3 * cal.std[:4])), bool(cal.rms < 0.2), cal.converged
+    (True, True, True)
     """
     _flags_n_dist(n_dist)
-    if solver not in ("lm", "minpack"):
-        raise ValueError(f"solver should be 'lm' or 'minpack', got {solver!r}")
+    if solver not in SOLVERS:
+        solve(None, None, None, solver=solver)        # raises its one message, before any work
     O, I, size, names, Hs = _check_views(object_points, image_points, image_size, names)
     K0 = intrinsics_from_homographies(Hs, image_size=size)
     K0[0, 1] = 0.0
@@ -849,80 +1009,36 @@ def zhang(object_points, image_points, image_size, *, n_dist: int = 5, fix_aspec
     rv0 = np.array([Rotation.from_matrix(R).as_rotvec() for R, _ in ext])
     tv0 = np.array([T for _, T in ext])
 
-    n = len(O)
-    X = np.vstack(O)
-    uv = np.vstack(I)
-    view = np.repeat(np.arange(n), [len(o) for o in O])
-    n_f = 1 if fix_aspect_ratio else 2
-    n_in = n_f + 2 + n_dist
-
-    def unpack(p):
-        f = p[:n_f]
-        fx, fy = (f[0], f[0]) if fix_aspect_ratio else (f[0], f[1])
-        cx, cy = p[n_f], p[n_f + 1]
-        d = np.r_[p[n_f + 2:n_in], np.zeros(5 - n_dist)]
-        ex = p[n_in:].reshape(n, 6)
-        return fx, fy, cx, cy, d, ex[:, :3], ex[:, 3:]
-
-    def residual(p):
-        fx, fy, cx, cy, d, rv, tv = unpack(p)
-        Rm = Rotation.from_rotvec(rv).as_matrix()
-        Pc = np.einsum("kij,kj->ki", Rm[view], X) + tv[view]
-        x = _distort(Pc[:, :2] / Pc[:, 2:], d)
-        return (np.column_stack([fx * x[:, 0] + cx, fy * x[:, 1] + cy]) - uv).ravel()
-
-    def jac(p):
-        J = np.zeros((2 * len(X), p.size))
-        for j in range(n_in):
-            h = 1e-6 * max(1.0, abs(p[j]))
-            e = np.zeros_like(p)
-            e[j] = h
-            J[:, j] = (residual(p + e) - residual(p - e)) / (2 * h)
-        rows = np.arange(2 * len(X))
-        owner = np.repeat(view, 2)
-        for j in range(6):
-            cols = n_in + 6 * np.arange(n) + j
-            h = 1e-6 * np.maximum(1.0, np.abs(p[cols]))
-            e = np.zeros_like(p)
-            e[cols] = h
-            J[rows, n_in + 6 * owner + j] = (residual(p + e) - residual(p - e)) / (2 * h[owner])
-        return J
-
-    f0 = [np.sqrt(K0[0, 0] * K0[1, 1])] if fix_aspect_ratio else [K0[0, 0], K0[1, 1]]
-    p0 = np.r_[f0, K0[0, 2], K0[1, 2], np.zeros(n_dist), np.column_stack([rv0, tv0]).ravel()]
-    if solver == "lm":
-        sol = levenberg_marquardt(residual, jac, p0, max_iter=max_iter)
-        x, J = sol.x, sol.jac
-        if not sol.converged:
-            warnings.warn(f"Levenberg–Marquardt stopped after {max_iter} iterations without converging",
-                          RuntimeWarning, stacklevel=2)
-    else:
-        sol = least_squares(residual, p0, jac=jac, method="lm", x_scale="jac", max_nfev=max_iter * (p0.size + 1))
-        x = sol.x
-        J = jac(x)
-    fx, fy, cx, cy, d, rv, tv = unpack(x)
+    prob = _Reprojection(O, I, n_dist, fix_aspect_ratio)
+    p0 = prob.pack(K0[0, 0], K0[1, 1], K0[0, 2], K0[1, 2], np.zeros(5), rv0, tv0)
+    sol = solve(prob.residual, prob.jac, p0, solver=solver, what="Zhang's calibration",
+                lm={"max_iter": max_iter},
+                minpack={"x_scale": "jac", "max_nfev": max_iter * (p0.size + 1)})
+    x = sol.x
+    # lm returns the Jacobian at its solution; MINPACK's is scaled, so it is evaluated again
+    J = sol.jac if solver == "lm" else prob.jac(x)
+    fx, fy, cx, cy, d, rv, tv = prob.unpack(x)
     K = np.array([[fx, 0, cx], [0, fy, cy], [0, 0, 1.0]])
-    r = residual(x).reshape(-1, 2)
-    per_view = [r[view == k] for k in range(n)]
-    rms, pv = _rms(per_view)
-    _check_plausible(K, size, rms, "Zhang")
+    r = prob.residual(x).reshape(-1, 2)
+    pv = _rms([r[prob.view == k] for k in range(prob.n)])
+    cal = CameraCalibration(params=np.r_[fx, fy, cx, cy, d], names=STD_NAMES, residuals=r, per_view_rms=pv,
+                            rvecs=rv.copy(), tvecs=tv.copy(), image_size=size, used=names,
+                            object_points=O, image_points=I, method="zhang",
+                            converged=sol.converged, message="" if sol.converged else sol.message,
+                            iterations=sol.nfev)
+    _check_plausible(K, size, cal.rms, "Zhang")
 
     dof = max(r.size - x.size, 1)
     sigma2 = float(np.sum(r ** 2)) / dof
-    cov = sigma2 * np.linalg.pinv(J.T @ J)
-    sd = np.sqrt(np.clip(np.diag(cov)[:n_in], 0, None))
-    std = np.zeros(9)
-    std[0], std[1] = (sd[0], sd[0]) if fix_aspect_ratio else (sd[0], sd[1])
-    std[2:4] = sd[n_f:n_f + 2]
-    std[4:4 + n_dist] = sd[n_f + 2:n_in]
-    return CameraCalibration(K=K, dist=d, rms=rms, per_view_rms=pv, std_intrinsics=std,
-                             rvecs=rv.copy(), tvecs=tv.copy(), image_size=size, used=names,
-                             object_points=O, image_points=I, method="zhang")
+    cal.covariance = prob.intrinsic_covariance(sigma2 * np.linalg.pinv(J.T @ J))
+    cal.std = _std(cal.covariance)
+    return cal
 
 
 # ---- the OpenCV chessboard pipeline -------------------------------------------------------
 
-def board_points(pattern_size=(9, 6), square_size: float = 0.025) -> np.ndarray:
+@keyword_only(0)
+def board_points(*, pattern_size=(9, 6), square_size: float = 0.025) -> np.ndarray:
     """Inner corners of a chessboard in its own frame, OpenCV's order, ``(N, 3)`` m with ``Z = 0``.
 
     ``pattern_size = (columns, rows)`` of inner corners; corner ``k`` is at
@@ -930,7 +1046,7 @@ def board_points(pattern_size=(9, 6), square_size: float = 0.025) -> np.ndarray:
 
     Examples
     --------
-    >>> board_points((3, 2), 0.1)[:4]
+    >>> board_points(pattern_size=(3, 2), square_size=0.1)[:4]
     array([[0. , 0. , 0. ],
            [0.1, 0. , 0. ],
            [0.2, 0. , 0. ],
@@ -1018,7 +1134,8 @@ def _find_board(gray, pattern, subpix_window, detect_width):
     return None, None
 
 
-def find_corners(image, pattern_size=(9, 6), *, subpix_window=(11, 11), detect_width: int | None = DETECT_WIDTH):
+@keyword_only(1)
+def find_corners(image, *, pattern_size=(9, 6), subpix_window=(11, 11), detect_width: int | None = DETECT_WIDTH):
     """Inner chessboard corners of one image, sub-pixel refined, ``(N, 2)`` pixels, or ``None``.
 
     ``cv2.findChessboardCorners`` with OpenCV's default flags (adaptive threshold,
@@ -1095,7 +1212,8 @@ def _map_views(fn, items, workers, progress, desc):
         return list(_progress(pool.map(fn, items), n, progress, desc))
 
 
-def detect_corners(images, pattern_size=(9, 6), *, subpix_window=(11, 11), detect_width: int | None = DETECT_WIDTH,
+@keyword_only(1)
+def detect_corners(images, *, pattern_size=(9, 6), subpix_window=(11, 11), detect_width: int | None = DETECT_WIDTH,
                    workers: int | None = 1, progress: bool | None = None) -> CornerDetections:
     """Run :func:`find_corners` on every image; images without a board are reported, not fatal.
 
@@ -1150,7 +1268,8 @@ def detect_corners(images, pattern_size=(9, 6), *, subpix_window=(11, 11), detec
         grays = [_read_image(img, name) for img, name in zip(images[:3], names[:3])]
         for alt, why in (((cols - 1, rows - 1), "pattern_size counts inner corners, not squares"),
                          ((cols + 1, rows + 1), "pattern_size counts inner corners (one fewer than squares)")):
-            if min(alt) >= 2 and any(_find_board(g, alt, subpix_window, detect_width)[0] is not None
+            # OpenCV's detectors refuse patterns with a side of 2 or less
+            if min(alt) > 2 and any(_find_board(g, alt, subpix_window, detect_width)[0] is not None
                                      for g in grays):
                 hint = f" {why}: pattern_size={alt} finds the board."
                 break
@@ -1166,7 +1285,10 @@ def calibrate_opencv(object_points, image_points, image_size, *, n_dist: int = 5
     """``cv2.calibrateCameraExtended`` on given correspondences, with the checks of :func:`zhang`.
 
     Same parameters and result type as :func:`zhang`; the 1σ of the intrinsics
-    are OpenCV's ``stdDeviationsIntrinsics``.
+    are OpenCV's ``stdDeviationsIntrinsics`` (``inf`` for coefficients held at zero) and
+    ``per_view_rms`` its per-view errors. The ``covariance`` is that of :func:`zhang`'s
+    Jacobian at OpenCV's solution, scaled to those 1σ; ``residuals`` are the reprojection
+    errors of the points there.
     """
     import cv2
 
@@ -1192,12 +1314,23 @@ def calibrate_opencv(object_points, image_points, image_size, *, n_dist: int = 5
     if fix_aspect_ratio:  # OpenCV reports the one free focal length under fy
         std[0] = std[1]
     _check_plausible(K, size, rms, "OpenCV")
-    return CameraCalibration(K=K, dist=dist, rms=float(rms), per_view_rms=np.asarray(per_view, float).ravel(),
-                             std_intrinsics=std, rvecs=rv, tvecs=tv, image_size=size, used=names,
-                             object_points=O, image_points=I, method="opencv")
+    prob = _Reprojection(O, I, n_dist, fix_aspect_ratio)
+    p = prob.pack(K[0, 0], K[1, 1], K[0, 2], K[1, 2], dist, rv, tv)
+    J = prob.jac(p)
+    cov = prob.intrinsic_covariance(np.linalg.pinv(J.T @ J))
+    free = ~np.isnan(np.diag(cov))
+    std[~free] = np.inf
+    scale = np.where(free, std, np.nan) / np.sqrt(np.where(free, np.diag(cov), np.nan))
+    # at the float32 points OpenCV calibrated with, so that rms is OpenCV's (to 1e-14; 3e-7 with the float64 ones)
+    r = [project(o.astype(np.float32), K, R_ce=a, T_ce=b, dist=dist) - i for o, i, a, b in zip(O, I, rv, tv)]
+    return CameraCalibration(params=np.r_[K[0, 0], K[1, 1], K[0, 2], K[1, 2], dist], names=STD_NAMES, std=std,
+                             covariance=cov * np.outer(scale, scale), residuals=np.vstack(r),
+                             per_view_rms=np.asarray(per_view, float).ravel(), rvecs=rv, tvecs=tv, image_size=size,
+                             used=names, object_points=O, image_points=I, method="opencv")
 
 
-def calibrate_chessboard(images, pattern_size=(9, 6), square_size: float = 0.025, *,
+@keyword_only(1)
+def calibrate_chessboard(images, *, pattern_size=(9, 6), square_size: float = 0.025,
                          method: str = "opencv", n_dist: int = 5, fix_aspect_ratio: bool = False,
                          subpix_window=(11, 11), detect_width: int | None = DETECT_WIDTH,
                          workers: int | None = 1, progress: bool | None = None) -> CameraCalibration:
@@ -1225,7 +1358,7 @@ def calibrate_chessboard(images, pattern_size=(9, 6), square_size: float = 0.025
     Returns
     -------
     CameraCalibration
-        ``.K``, ``.dist``, ``.rms``, ``.per_view_rms``, ``.std_intrinsics``,
+        ``.K``, ``.dist``, ``.rms``, ``.per_view_rms``, ``.std``, ``.residuals``,
         ``.rvecs``, ``.tvecs``, ``.image_size``, ``.used``, ``.rejected``.
 
     Raises
@@ -1238,14 +1371,14 @@ def calibrate_chessboard(images, pattern_size=(9, 6), square_size: float = 0.025
     --------
     >>> from mcsensors import datasets
     >>> data = datasets.load_opencv_left_9x6()
-    >>> cal = calibrate_chessboard(data.paths, data.pattern_size, data.square_size)
+    >>> cal = calibrate_chessboard(data.paths, pattern_size=data.pattern_size, square_size=data.square_size)
     >>> len(cal.used), cal.image_size, round(cal.fx), bool(cal.rms < 0.5)
     (13, (640, 480), 536, True)
     """
     if method not in ("opencv", "zhang"):
         raise ValueError(f"method should be 'opencv' or 'zhang', got {method!r}")
-    det = detect_corners(images, pattern_size, subpix_window=subpix_window, detect_width=detect_width,
-                         workers=workers, progress=progress)
+    det = detect_corners(images, pattern_size=pattern_size, subpix_window=subpix_window,
+                         detect_width=detect_width, workers=workers, progress=progress)
     if len(det.image_points) < 3:
         raise ValueError(
             f"the board was found in only {len(det.image_points)} image(s) ({', '.join(det.used)}); "
@@ -1253,7 +1386,7 @@ def calibrate_chessboard(images, pattern_size=(9, 6), square_size: float = 0.025
     if det.rejected:
         warnings.warn(f"no chessboard {det.pattern_size} found in: {', '.join(det.rejected)} "
                       "(these images are left out)", stacklevel=2)
-    board = board_points(det.pattern_size, square_size)
+    board = board_points(pattern_size=det.pattern_size, square_size=square_size)
     fit = zhang if method == "zhang" else calibrate_opencv
     cal = fit([board] * len(det.image_points), det.image_points, det.image_size, n_dist=n_dist,
               fix_aspect_ratio=fix_aspect_ratio, names=det.used)
@@ -1292,7 +1425,8 @@ def chessboard_texture(pattern_size=(9, 6), px_per_square: int = 60, margin_squa
     return tex, (m + s - 0.5, m + s - 0.5)
 
 
-def render_planar_target(texture, texel_size: float, origin_px, K, R, T, image_size, *, dist=None,
+@renamed(R="R_ce", T="T_ce")
+def render_planar_target(texture, texel_size: float, origin_px, K, R_ce, T_ce, image_size, *, dist=None,
                          rng: np.random.Generator | None = None, blur_sigma: float = 0.0, noise_std: float = 0.0,
                          light_gradient: float = 0.0, vignetting: float = 0.0, background: float = 110.0,
                          supersample: int = 2) -> np.ndarray:
@@ -1300,7 +1434,7 @@ def render_planar_target(texture, texel_size: float, origin_px, K, R, T, image_s
 
     The target lies in its plane ``Z = 0``; texture pixel ``(x, y)`` is the board point
     ``((x − origin_px[0]) · texel_size, (y − origin_px[1]) · texel_size, 0)`` (m). The camera
-    ``K``, pose ``R``, ``T`` (board into camera frame, as :func:`project`) and distortion ``dist``
+    ``K``, pose ``R_ce``, ``T_ce`` (board into camera frame, as :func:`project`) and distortion ``dist``
     map it to pixels exactly as :func:`project` maps points, so corners of the render lie where
     :func:`project` puts them. Then, like a photograph: anti-aliasing (``supersample``), uneven
     light (a linear gradient of relative size ``light_gradient`` in a random direction and
@@ -1314,11 +1448,11 @@ def render_planar_target(texture, texel_size: float, origin_px, K, R, T, image_s
         Side of one texture pixel on the board (m).
     origin_px : (float, float)
         Texture coordinates of the board frame's origin.
-    K, R, T, dist
+    K, R_ce, T_ce, dist
         Intrinsics, pose (rotation matrix or vector; translation in m), distortion ``[k1 k2 p1 p2 k3]``.
     image_size : (width, height)
     rng : numpy.random.Generator
-        Required when any of noise, gradient or background texture is random (always, in practice).
+        Always required: the background texture is random (and so are the light gradient and noise).
 
     Returns
     -------
@@ -1330,8 +1464,9 @@ def render_planar_target(texture, texel_size: float, origin_px, K, R, T, image_s
     >>> K = intrinsic_matrix(alpha_x=500.0, alpha_y=500.0, u_0=320.0, v_0=240.0)
     >>> img = render_planar_target(tex, 0.025 / 20, o, K, [0.1, -0.2, 0.0], [-0.1, -0.06, 0.5], (640, 480),
     ...                            rng=np.random.default_rng(0), noise_std=2.0)
-    >>> uv = find_corners(img, (9, 6))
-    >>> bool(np.abs(uv - project(board_points((9, 6)), K, [0.1, -0.2, 0.0], [-0.1, -0.06, 0.5])).max() < 0.3)
+    >>> uv = find_corners(img, pattern_size=(9, 6))
+    >>> truth = project(board_points(pattern_size=(9, 6)), K, R_ce=[0.1, -0.2, 0.0], T_ce=[-0.1, -0.06, 0.5])
+    >>> bool(np.abs(uv - truth).max() < 0.3)
     True
     """
     import cv2
@@ -1341,14 +1476,13 @@ def render_planar_target(texture, texel_size: float, origin_px, K, R, T, image_s
         raise ValueError(f"texture should be a grey uint8 image (H, W), got {tex.dtype} {tex.shape}")
     if not texel_size > 0:
         raise ValueError(f"texel_size should be positive (m per texture pixel), got {texel_size}")
-    if rng is None:
-        raise ValueError("pass rng=np.random.default_rng(seed): the render's light and noise are random")
+    validation.generator(rng)   # the background texture is random, so always needed
     if int(supersample) != supersample or supersample < 1:
         raise ValueError(f"supersample should be a positive integer, got {supersample!r}")
     w, h = _image_size(image_size)
     Km = _matrix_K(K)
-    Rm = rotation_matrix(R)
-    t = np.asarray(T, float).reshape(3)
+    Rm = rotation_matrix(R_ce)
+    t = np.asarray(T_ce, float).reshape(3)
     ox, oy = (float(v) for v in origin_px)
     A = np.array([[texel_size, 0, -ox * texel_size], [0, texel_size, -oy * texel_size], [0, 0, 1.0]])
     Hb = np.column_stack([Rm[:, 0], Rm[:, 1], t])           # board (X, Y, 1) -> camera, up to depth
@@ -1472,8 +1606,8 @@ def detect_charuco(image, board, *, min_corners: int = 6) -> CharucoDetection | 
     ...                            rng=np.random.default_rng(1), noise_std=2.0)
     >>> img[:, :300] = 128                                      # hide the left part of the board
     >>> det = detect_charuco(img, board)
-    >>> 6 <= len(det.ids) < 24, bool(np.abs(det.corners - project(det.object_points, K, [0.2, 0.1, 0],
-    ...                                                          [-0.14, -0.1, 0.6])).max() < 0.5)
+    >>> truth = project(det.object_points, K, R_ce=[0.2, 0.1, 0], T_ce=[-0.14, -0.1, 0.6])
+    >>> 6 <= len(det.ids) < 24, bool(np.abs(det.corners - truth).max() < 0.5)
     (True, True)
     """
     import cv2

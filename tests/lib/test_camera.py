@@ -1,5 +1,6 @@
 """mcsensors.camera: the pinhole model, distortion, Zhang's method and the OpenCV pipeline."""
 
+import json
 import warnings
 
 import cv2
@@ -7,10 +8,12 @@ import numpy as np
 import pytest
 
 from mcsensors import camera, datasets
+from mcsensors.optimize import ConvergenceWarning
+from mcsensors.results import FitResult
 
 K0 = camera.intrinsic_matrix(alpha_x=540.0, alpha_y=530.0, u_0=330.0, v_0=245.0)
 DIST0 = np.array([-0.25, 0.08, 0.001, -0.0008, -0.02])
-BOARD = camera.board_points((9, 6), 0.025)
+BOARD = camera.board_points(pattern_size=(9, 6), square_size=0.025)
 
 
 def random_views(rng, n=8, K=K0, dist=DIST0, noise=0.1, board=BOARD):
@@ -23,7 +26,7 @@ def random_views(rng, n=8, K=K0, dist=DIST0, noise=0.1, board=BOARD):
         R = camera.rotation_matrix(rvec)
         centre = board.mean(axis=0)
         T = -R @ centre + [rng.uniform(-0.04, 0.04), rng.uniform(-0.03, 0.03), rng.uniform(0.35, 0.6)]
-        uv = camera.project(board, K, rvec, T, dist)
+        uv = camera.project(board, K, R_ce=rvec, T_ce=T, dist=dist)
         if not ((uv > 5).all() and (uv[:, 0] < 635).all() and (uv[:, 1] < 475).all()):
             continue
         obj.append(board)
@@ -35,7 +38,7 @@ def random_views(rng, n=8, K=K0, dist=DIST0, noise=0.1, board=BOARD):
 @pytest.fixture(scope="module")
 def real():
     data = datasets.load_opencv_left_9x6()
-    det = camera.detect_corners(data.paths, data.pattern_size)
+    det = camera.detect_corners(data.paths, pattern_size=data.pattern_size)
     return data, det
 
 
@@ -56,7 +59,7 @@ def test_three_transforms_equal_project():
     P_i = camera.camera_to_image(P_c, f)
     uv = camera.image_to_pixels(P_i, dX, dY, u0, v0)
     K = camera.intrinsic_matrix(f=f, dX=dX, dY=dY, u_0=u0, v_0=v0)
-    np.testing.assert_allclose(camera.project(P_e, K, R, T), uv, rtol=1e-12)
+    np.testing.assert_allclose(camera.project(P_e, K, R_ce=R, T_ce=T), uv, rtol=1e-12)
     # homogeneous form: s [u v 1] = K [R T] [P 1], s = P_z_c
     s_uv1 = (K @ np.c_[R, T] @ np.c_[P_e, np.ones(20)].T).T
     np.testing.assert_allclose(s_uv1[:, 2], P_c[:, 2])
@@ -66,7 +69,7 @@ def test_three_transforms_equal_project():
 def test_closer_camera_larger_image():
     # a 10 cm bar at depth z images as alpha * 0.1 / z pixels
     bar = np.array([[0.0, 0.0, 0.0], [0.1, 0.0, 0.0]])
-    lengths = [np.ptp(camera.project(bar, K0, T=[0, 0, z])[:, 0]) for z in (0.5, 1.0, 2.0)]
+    lengths = [np.ptp(camera.project(bar, K0, T_ce=[0, 0, z])[:, 0]) for z in (0.5, 1.0, 2.0)]
     np.testing.assert_allclose(lengths, [108.0, 54.0, 27.0])
 
 
@@ -74,7 +77,7 @@ def test_project_matches_opencv():
     rng = np.random.default_rng(1)
     P = rng.uniform(-0.3, 0.3, (50, 3))
     rvec, tvec = np.array([0.2, -0.3, 0.1]), np.array([0.05, -0.02, 1.2])
-    ours = camera.project(P, K0, rvec, tvec, DIST0)
+    ours = camera.project(P, K0, R_ce=rvec, T_ce=tvec, dist=DIST0)
     theirs, _ = cv2.projectPoints(P, rvec, tvec, K0, DIST0)
     np.testing.assert_allclose(ours, theirs.reshape(-1, 2), atol=1e-9)
 
@@ -258,9 +261,9 @@ def test_zhang_recovers_random_ground_truth(seed):
     cal = camera.zhang(obj, img, (640, 480))
     truth = np.r_[K[0, 0], K[1, 1], K[0, 2], K[1, 2], dist]
     est = np.r_[cal.fx, cal.fy, cal.cx, cal.cy, cal.dist]
-    free = cal.std_intrinsics > 0
+    free = np.isfinite(cal.std)
     assert free.all()
-    assert (np.abs(est - truth) < 6 * cal.std_intrinsics + 1e-9).all(), (est - truth) / cal.std_intrinsics
+    assert (np.abs(est - truth) < 6 * cal.std + 1e-9).all(), (est - truth) / cal.std
     # 0.1 px of noise per coordinate: the RMS of 2-D errors is 0.1·√2·√(1 − parameters/residuals)
     n_res, n_par = 2 * 54 * 10, 4 + 5 + 6 * 10
     assert cal.rms == pytest.approx(0.1 * np.sqrt(2) * np.sqrt(1 - n_par / n_res), rel=0.1)
@@ -278,7 +281,7 @@ def test_zhang_agrees_with_opencv_on_simulated_data():
         np.testing.assert_allclose(z.K, c.K, rtol=1e-5)
         np.testing.assert_allclose(z.dist, c.dist, rtol=1e-3, atol=1e-5)
         np.testing.assert_allclose(z.per_view_rms, c.per_view_rms, rtol=1e-4)
-        np.testing.assert_allclose(z.std_intrinsics, c.std_intrinsics, rtol=0.02, atol=1e-9)
+        np.testing.assert_allclose(z.std, c.std, rtol=0.02, atol=1e-9)
         assert z.rms == pytest.approx(c.rms, rel=1e-5)
     assert z.dist.tolist() == [0, 0, 0, 0, 0]
 
@@ -299,10 +302,119 @@ def test_result_residuals_agree_with_rms():
     rng = np.random.default_rng(21)
     obj, img, _ = random_views(rng, n=5)
     cal = camera.zhang(obj, img, (640, 480))
-    r = [cal.residuals(k) for k in range(5)]
+    r = [cal.view_residuals(k) for k in range(5)]
     np.testing.assert_allclose([np.sqrt(np.mean(np.sum(e ** 2, axis=1))) for e in r], cal.per_view_rms)
+    assert cal.residuals.shape == (5 * 54, 2)
+    np.testing.assert_array_equal(np.vstack(r), cal.residuals)
+    np.testing.assert_allclose(cal.view_residuals(-1), cal.reproject(4) - cal.image_points[4], atol=1e-9)
     assert cal.rms == pytest.approx(np.sqrt(np.mean(np.sum(np.vstack(r) ** 2, axis=1))))
-    assert set(cal.as_dict()) == {"fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3", "rms"}
+    with pytest.raises(IndexError, match="5 views"):
+        cal.view_residuals(5)
+
+
+def test_calibration_is_a_fit_result():
+    rng = np.random.default_rng(23)
+    obj, img, _ = random_views(rng, n=5)
+    for cal in (camera.zhang(obj, img, (640, 480), n_dist=2),
+                camera.calibrate_opencv(obj, img, (640, 480), n_dist=2)):
+        assert isinstance(cal, FitResult) and cal.names == camera.STD_NAMES
+        np.testing.assert_array_equal(cal.params, np.r_[cal.fx, cal.fy, cal.cx, cal.cy, cal.dist])
+        np.testing.assert_array_equal(cal.K, [[cal.fx, 0, cal.cx], [0, cal.fy, cal.cy], [0, 0, 1]])
+        # p1 p2 k3 held at zero: no 1σ, no covariance
+        assert np.isinf(cal.std[6:]).all() and np.isfinite(cal.std[:6]).all()
+        assert np.isnan(cal.covariance[6:]).all() and np.isnan(cal.covariance[:, 6:]).all()
+        C = cal.covariance[:6, :6]
+        np.testing.assert_allclose(C, C.T, rtol=1e-12, atol=0)
+        np.testing.assert_allclose(np.sqrt(np.diag(C)), cal.std[:6], rtol=1e-9)
+        assert cal.converged and cal.passed and cal.message == ""
+        text = repr(cal)
+        assert len(text) <= 300 and text.startswith("CameraCalibration(9 params, rms=") and " px" in text
+        back = camera.CameraCalibration.from_dict(json.loads(json.dumps(cal.to_dict())))
+        np.testing.assert_array_equal(back.K, cal.K)
+        np.testing.assert_array_equal(back.dist, cal.dist)
+        assert back.image_size == (640, 480) and back.method == cal.method
+        assert np.isinf(back.std[6:]).all() and back.std[0] == cal.std[0]
+        assert back.to_dict()["params"] == cal.to_dict()["params"]
+    # the two fits of the same data: OpenCV's covariance is scaled to its 1σ, its correlation is Zhang's
+    z, c = (camera.zhang(obj, img, (640, 480)), camera.calibrate_opencv(obj, img, (640, 480)))
+    np.testing.assert_allclose(c.correlation, z.correlation, atol=1e-3)
+    assert c.rms == pytest.approx(np.sqrt(np.mean(np.sum(c.residuals ** 2, axis=1))), rel=1e-15)
+
+
+def test_non_convergence_warns():
+    rng = np.random.default_rng(24)
+    obj, img, _ = random_views(rng, n=4)
+    with pytest.warns(ConvergenceWarning, match="Zhang's calibration: lm stopped after 2 evaluations"):
+        cal = camera.zhang(obj, img, (640, 480), max_iter=1)
+    assert not cal.converged and not cal.passed and cal.message == "the iteration limit max_iter=1 was reached"
+    assert "NOT converged" in repr(cal)
+    with pytest.warns(RuntimeWarning):               # what the old warning was, still caught
+        camera.zhang(obj, img, (640, 480), max_iter=1)
+    # MINPACK's status is no longer ignored (here it converges within max_iter * (n + 1) evaluations)
+    cal = camera.zhang(obj, img, (640, 480), solver="minpack", max_iter=1)
+    assert cal.converged and cal.iterations <= 34
+
+
+# ---- the old spellings (one release, with a warning) ----------------------------------------------
+
+def test_old_keywords_and_positional_options_warn_and_still_work():
+    P = np.array([[0.1, -0.05, 0.3], [0.0, 0.1, -0.2]])
+    rvec, tvec = np.array([0.2, -0.1, 0.05]), np.array([0.0, 0.0, 2.0])
+    want = camera.project(P, K0, R_ce=rvec, T_ce=tvec, dist=DIST0)
+    with pytest.warns(DeprecationWarning, match=r"mcsensors: project\(R=\) .*use project\(R_ce=\)"):
+        np.testing.assert_array_equal(camera.project(P, K0, R=rvec, T_ce=tvec, dist=DIST0), want)
+    with pytest.warns(DeprecationWarning, match=r"use project\(P_e, K, R_ce="):
+        np.testing.assert_array_equal(camera.project(P, K0, rvec, tvec, DIST0), want)
+    with pytest.warns(DeprecationWarning, match=r"use earth_to_camera\(T_ce=\)"):
+        np.testing.assert_array_equal(camera.earth_to_camera(P, rvec, T=tvec), camera.earth_to_camera(P, rvec, tvec))
+    with pytest.warns(DeprecationWarning, match="behind='nan'"):
+        assert np.isnan(camera.camera_to_image([[0, 0, -1.0]], 1e-3, "nan")).all()
+    x = camera.distort([[0.3, -0.2]], DIST0)
+    with pytest.warns(DeprecationWarning, match="iterations=50"):
+        np.testing.assert_array_equal(camera.undistort(x, DIST0, 50), camera.undistort(x, DIST0, iterations=50))
+    uv = camera.project(P[:1], K0, T_ce=tvec)
+    K2 = camera.intrinsic_matrix(alpha_x=400.0, alpha_y=400.0, u_0=320.0, v_0=240.0)
+    with pytest.warns(DeprecationWarning, match="new_K="):
+        np.testing.assert_array_equal(camera.undistort_points(uv, K0, DIST0, K2),
+                                      camera.undistort_points(uv, K0, DIST0, new_K=K2))
+    with pytest.warns(DeprecationWarning, match="new_K="):
+        camera.undistort_image(np.zeros((8, 8), np.uint8), K2, [0.1], K2)
+    with pytest.warns(DeprecationWarning, match=r"use board_points\(.*pattern_size=\(3, 2\), square_size=0.1\)"):
+        np.testing.assert_array_equal(camera.board_points((3, 2), 0.1),
+                                      camera.board_points(pattern_size=(3, 2), square_size=0.1))
+    blank = np.full((60, 80), 128, np.uint8)
+    with pytest.warns(DeprecationWarning, match=r"find_corners\(image, pattern_size=\(4, 3\)\)"):
+        assert camera.find_corners(blank, (4, 3)) is None
+    with pytest.warns(DeprecationWarning, match=r"detect_corners\(images, pattern_size="):
+        with pytest.raises(ValueError, match="no chessboard"):
+            camera.detect_corners([blank], (4, 3))
+    with pytest.warns(DeprecationWarning, match=r"calibrate_chessboard\(images, pattern_size=\(4, 3\), square_size=0.1\)"):
+        with pytest.raises(ValueError, match="no chessboard"):
+            camera.calibrate_chessboard([blank], (4, 3), 0.1)
+    tex, origin = camera.chessboard_texture((3, 2), 10)
+    with pytest.warns(DeprecationWarning, match=r"use render_planar_target\(R_ce=\)"):
+        old = camera.render_planar_target(tex, 0.001, origin, K0, R=rvec, T_ce=[0, 0, 0.5], image_size=(64, 48),
+                                          rng=np.random.default_rng(0))
+    new = camera.render_planar_target(tex, 0.001, origin, K0, rvec, [0, 0, 0.5], (64, 48), rng=np.random.default_rng(0))
+    np.testing.assert_array_equal(old, new)
+    with pytest.raises(TypeError, match="both"):
+        camera.project(P, K0, R=rvec, R_ce=rvec)
+
+
+def test_old_result_attributes_warn_and_keep_their_values():
+    rng = np.random.default_rng(25)
+    obj, img, _ = random_views(rng, n=4)
+    cal = camera.zhang(obj, img, (640, 480), n_dist=2)
+    with pytest.warns(DeprecationWarning, match=r"residuals\(view\) .*use CameraCalibration.view_residuals\(view\)"):
+        np.testing.assert_array_equal(cal.residuals(2), cal.view_residuals(2))
+    with pytest.warns(DeprecationWarning, match="use CameraCalibration.std"):
+        old = cal.std_intrinsics
+    np.testing.assert_array_equal(old, np.where(np.isinf(cal.std), 0.0, cal.std))   # 0 for fixed, as before
+    assert old[6:].tolist() == [0, 0, 0]
+    with pytest.warns(DeprecationWarning, match=r"use CameraCalibration.to_dict\(\)"):
+        d = cal.as_dict()
+    assert list(d) == ["fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3", "rms"]
+    assert d["fx"] == cal.fx and d["rms"] == cal.rms and d["k3"] == 0.0
 
 
 # ---- real data ----------------------------------------------------------------------------
@@ -323,7 +435,7 @@ def test_opencv_pipeline_reproduces_the_published_calibration(real):
     np.testing.assert_allclose(cal.dist[:2], ref["dist"][:2], atol=0.01)
     assert cal.rms == pytest.approx(ref["rms"], abs=0.03)
     assert np.argmax(cal.per_view_rms) == np.argmax(ref["per_view_rms"]) == 1   # left02, small and far
-    assert cal.std_intrinsics.shape == (9,) and (cal.std_intrinsics[:4] > 0).all()
+    assert cal.std.shape == (9,) and (cal.std[:4] > 0).all()
     assert cal.rvecs.shape == cal.tvecs.shape == (13, 3)
     np.testing.assert_allclose(cal.tvecs, ref["tvecs"], atol=5e-3)
 
@@ -361,8 +473,8 @@ def test_swapped_pattern_size_is_consistent(real):
     # The pipeline builds the object grid from the same pattern_size as the detector, so
     # (6, 9) for a 9x6 board sees the board turned by 90 degrees: the same camera.
     data, _ = real
-    a = camera.calibrate_chessboard(data.paths[:6], (9, 6))
-    b = camera.calibrate_chessboard(data.paths[:6], (6, 9))
+    a = camera.calibrate_chessboard(data.paths[:6], pattern_size=(9, 6))
+    b = camera.calibrate_chessboard(data.paths[:6], pattern_size=(6, 9))
     np.testing.assert_allclose(b.K, a.K, rtol=1e-3)
     assert b.rms == pytest.approx(a.rms, rel=0.02)
 
@@ -389,7 +501,7 @@ def test_no_board_anywhere(tmp_path):
 def test_squares_counted_instead_of_corners_gets_a_hint(real):
     data, _ = real
     with pytest.raises(ValueError, match=r"inner corners, not squares: pattern_size=\(9, 6\)"):
-        camera.calibrate_chessboard(data.paths[:2], (10, 7))
+        camera.calibrate_chessboard(data.paths[:2], pattern_size=(10, 7))
 
 
 def test_rejected_images_are_named_not_fatal(real):
@@ -450,7 +562,7 @@ def test_nearly_fronto_parallel_real_views_warned_off():
     obj, img = [], []
     for k in range(4):
         rvec = [0.0, 0.0, 0.4 * k]
-        uv = camera.project(BOARD, K0, rvec, [-0.1, -0.06, 0.4 + 0.05 * k])
+        uv = camera.project(BOARD, K0, R_ce=rvec, T_ce=[-0.1, -0.06, 0.4 + 0.05 * k])
         obj.append(BOARD)
         img.append(uv + rng.normal(0, 1e-9, uv.shape))
     with warnings.catch_warnings():
@@ -478,7 +590,7 @@ def test_hd_board_found_downscaled_and_refined_at_full_resolution():
     img = _hd_view(rng, R, T)
     uv, how = camera._find_board(img, (9, 6), (11, 11), camera.DETECT_WIDTH)
     assert how == "downscaled"
-    truth = camera.project(camera.board_points((9, 6), 0.04), HD_K, R, T)
+    truth = camera.project(camera.board_points(pattern_size=(9, 6), square_size=0.04), HD_K, R_ce=R, T_ce=T)
     err = np.abs(uv - truth).max()
     assert err < 0.25                                        # full-resolution accuracy
     # the detection on the downscaled copy alone, scaled up, is much worse
@@ -513,7 +625,7 @@ def test_board_missed_downscaled_is_searched_at_full_resolution(monkeypatch):
     uv, how = camera._find_board(img, (9, 6), (11, 11), camera.DETECT_WIDTH)
     assert how == "full"
     assert calls[0][1] == camera.DETECT_WIDTH and calls[-1] == (1080, 1920)
-    assert _same_board(uv, camera.project(camera.board_points((9, 6), 0.04), HD_K, R, T)) < 0.3
+    assert _same_board(uv, camera.project(camera.board_points(pattern_size=(9, 6), square_size=0.04), HD_K, R_ce=R, T_ce=T)) < 0.3
 
 
 def test_findChessboardCornersSB_is_the_last_fallback(monkeypatch):
@@ -525,20 +637,20 @@ def test_findChessboardCornersSB_is_the_last_fallback(monkeypatch):
     monkeypatch.setattr(cv2, "findChessboardCorners", lambda *a, **k: (False, None))
     uv, how = camera._find_board(img, (9, 6), (11, 11), camera.DETECT_WIDTH)
     assert how == "sb"
-    assert _same_board(uv, camera.project(camera.board_points((9, 6), 0.04), HD_K, R, T)) < 0.3
-    det = camera.detect_corners([img, np.full_like(img, 128)], (9, 6), progress=True)
+    assert _same_board(uv, camera.project(camera.board_points(pattern_size=(9, 6), square_size=0.04), HD_K, R_ce=R, T_ce=T)) < 0.3
+    det = camera.detect_corners([img, np.full_like(img, 128)], pattern_size=(9, 6), progress=True)
     assert det.how == {"image 0": "sb"} and det.rejected == ["image 1"]
 
 
 def test_parallel_detection_keeps_the_order_and_checks_workers(real):
     data, _ = real
-    one = camera.detect_corners(data.paths, data.pattern_size, workers=1)
-    two = camera.detect_corners(data.paths, data.pattern_size, workers=2, progress=True)
+    one = camera.detect_corners(data.paths, pattern_size=data.pattern_size, workers=1)
+    two = camera.detect_corners(data.paths, pattern_size=data.pattern_size, workers=2, progress=True)
     assert one.used == two.used
     for a, b in zip(one.image_points, two.image_points):
         np.testing.assert_array_equal(a, b)
     with pytest.raises(ValueError, match="workers"):
-        camera.detect_corners(data.paths[:2], data.pattern_size, workers=0)
+        camera.detect_corners(data.paths[:2], pattern_size=data.pattern_size, workers=0)
 
 
 def test_render_with_distortion_puts_corners_where_project_does():
@@ -549,11 +661,11 @@ def test_render_with_distortion_puts_corners_where_project_does():
     R, T = camera.rotation_matrix([0.3, -0.25, 0.05]), np.array([-0.1, -0.06, 0.45])
     img = camera.render_planar_target(tex, 0.025 / 40, origin, K, R, T, (640, 480), dist=dist, rng=rng,
                                       noise_std=2.0, blur_sigma=0.6)
-    uv = camera.find_corners(img, (9, 6), subpix_window=(5, 5))
-    truth = camera.project(camera.board_points((9, 6), 0.025), K, R, T, dist)
+    uv = camera.find_corners(img, pattern_size=(9, 6), subpix_window=(5, 5))
+    truth = camera.project(camera.board_points(pattern_size=(9, 6), square_size=0.025), K, R_ce=R, T_ce=T, dist=dist)
     assert np.abs(uv - truth).max() < 0.3
-    assert np.abs(uv - camera.project(camera.board_points((9, 6), 0.025), K, R, T)).max() > 1   # distortion shows
-    with pytest.raises(ValueError, match="rng"):
+    assert np.abs(uv - camera.project(camera.board_points(pattern_size=(9, 6), square_size=0.025), K, R_ce=R, T_ce=T)).max() > 1   # distortion shows
+    with pytest.raises(ValueError, match="rng must be a numpy.random.Generator"):
         camera.render_planar_target(tex, 0.001, origin, K, R, T, (640, 480))
     with pytest.raises(ValueError, match="uint8"):
         camera.render_planar_target(tex.astype(float), 0.001, origin, K, R, T, (640, 480), rng=rng)
@@ -574,7 +686,7 @@ def _charuco_views(n, rng, K, dist, board, occlude=True):
         img = camera.render_planar_target(tex, texel, origin, K, R, T, (640, 480), dist=dist, rng=rng,
                                           noise_std=2.0, blur_sigma=0.6, light_gradient=0.3)
         if occlude:   # a hand, a clamp, the image edge: hide 40 % of the board, left or right
-            u = camera.project(board.getChessboardCorners(), K, R, T)[:, 0]
+            u = camera.project(board.getChessboardCorners(), K, R_ce=R, T_ce=T)[:, 0]
             a, b = u.min(), u.max()
             x0, x1 = (a - 30, a + 0.4 * (b - a)) if k % 2 else (b - 0.4 * (b - a), b + 30)
             img[:, max(0, int(x0)):max(0, int(x1))] = rng.uniform(40, 200)
@@ -592,7 +704,7 @@ def test_charuco_detection_with_occlusion_gives_true_corners():
         det = camera.detect_charuco(img, board)
         assert det is not None and 6 <= len(det.ids) < 24          # partial, and still enough
         np.testing.assert_allclose(det.object_points, board.getChessboardCorners()[det.ids])
-        assert np.abs(det.corners - camera.project(det.object_points, K, R, T)).max() < 0.5
+        assert np.abs(det.corners - camera.project(det.object_points, K, R_ce=R, T_ce=T)).max() < 0.5
     assert camera.detect_charuco(np.full((480, 640), 128, np.uint8), board) is None
 
 

@@ -91,7 +91,7 @@ class IntrinsicsApp:
         self.extra_dist = np.asarray(extra_dist, dtype=float).ravel()
         if self.extra_dist.shape != (3,):
             raise ValueError("extra_dist should be (p1, p2, k3)")
-        board = camera.board_points(pattern_size, square_size)
+        board = camera.board_points(pattern_size=pattern_size, square_size=square_size)
         self.board_centre = board.mean(axis=0)
         self.board = board - self.board_centre          # earth frame: origin at the board's centre
         cols, rows = pattern_size
