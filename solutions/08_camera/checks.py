@@ -42,8 +42,8 @@ def real_views(c):
     """``(board, corners, K_opencv)`` as the set-up cell makes them."""
     def make():
         data = datasets.load_opencv_left_9x6()
-        board = camera.board_points(data.pattern_size, data.square_size)
-        det = camera.detect_corners(data.paths, data.pattern_size)
+        board = camera.board_points(pattern_size=data.pattern_size, square_size=data.square_size)
+        det = camera.detect_corners(data.paths, pattern_size=data.pattern_size)
         K = np.asarray(data.reference["K"], dtype=float)
         return board, [np.asarray(x, dtype=float) for x in det.image_points], K
     return c.cached("real_views", make)
@@ -59,7 +59,7 @@ def t1(c):
         T = np.r_[r.normal(0, 0.2, 2), r.uniform(1.5, 4.0)]
         P = r.uniform(-0.5, 0.5, (30, 3))
         got = c.call("project", P, K, R, T)
-        c.close("project(P_e, K, R, T)", got, camera.project(P, K, R, T), atol=1e-6, rtol=1e-9)
+        c.close("project(P_e, K, R, T)", got, camera.project(P, K, R_ce=R, T_ce=T), atol=1e-6, rtol=1e-9)
 
 
 @check("08-t2-tests")
