@@ -5,8 +5,15 @@ import pytest
 from scipy.optimize._numdiff import approx_derivative
 from scipy.spatial.transform import Rotation
 
-from mcsensors import datasets, static, triaxial
+from mcsensors import datasets, export, static, triaxial
 from mcsensors import gyroscope as gy
+from mcsensors.gyroscope import reference
+from mcsensors.gyroscope.calibration import _gravity_directions, _Problem, _weighted_step_jacobians
+from mcsensors.gyroscope.export import _calibration_from_params
+from mcsensors.gyroscope.quaternions import (_qmatrix_soa, _qmul, _qmul_soa, _Scan, _segmented_scan,
+                                             _step_jacobians, _step_quaternions)
+from mcsensors.optimize import ConvergenceWarning
+from mcsensors.results import MAX_REPR
 
 TRUTH = np.array([0.004, -0.006, 0.003, 0.008, -0.005, 0.002, 1.02, 0.98, 1.01, 0.01, -0.02, 0.015])
 
@@ -26,13 +33,13 @@ def xsens():
 
 def test_full_misalignment_is_imu_tks_layout():
     p = np.r_[0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 1, 1, 1, 0, 0, 0]
-    T, K, b = gy.model_matrices(p, "full")
+    T, K, b = gy.model_matrices(p, model="full")
     # imu_tk: [[1, -mis_yz, mis_zy], [mis_xz, 1, -mis_zx], [-mis_xy, mis_yx, 1]]
     np.testing.assert_allclose(T, [[1, -0.1, 0.2], [0.4, 1, -0.3], [-0.5, 0.6, 1]])
 
 
 def test_lecture_misalignment_is_the_slides():
-    T, _, _ = gy.model_matrices([0.1, 0.2, 0.3, 1, 1, 1, 0, 0, 0], "lecture")
+    T, _, _ = gy.model_matrices([0.1, 0.2, 0.3, 1, 1, 1, 0, 0, 0], model="lecture")
     np.testing.assert_allclose(T, triaxial.misalignment_matrix(0.1, 0.2, 0.3))
 
 
@@ -45,7 +52,7 @@ def test_h_g_known_answer_and_inverse():
 
 
 def test_imu_tk_conversion_round_trip():
-    cal = gy._calibration_from_params(TRUTH)
+    cal = _calibration_from_params(TRUTH)
     d = gy.to_imu_tk(cal)
     np.testing.assert_allclose(d["bias"], -TRUTH[9:])
     back = gy.from_imu_tk(**d)
@@ -63,8 +70,8 @@ def test_rk4_step_closed_form_equals_the_written_out_step():
     h = rng.uniform(1e-3, 0.05, 100)
     q = rng.normal(size=(100, 4))
     q /= np.linalg.norm(q, axis=1, keepdims=True)
-    phi, _ = gy._step_quaternions(a, b, h)
-    fused = gy._qmul(q, phi)
+    phi, _ = _step_quaternions(a, b, h)
+    fused = _qmul(q, phi)
     fused /= np.linalg.norm(fused, axis=1, keepdims=True)
     np.testing.assert_allclose(fused, gy.quaternion_rk4_step(q, a, b, h), atol=1e-14)
 
@@ -104,17 +111,17 @@ def test_integrate_constant_rate_about_z():
 def test_segmented_scan_equals_sequential_products(block):
     rng = np.random.default_rng(4)
     lengths = np.r_[1, rng.integers(1, 90, 25), 1, 200]
-    sc = gy._Scan(lengths)
+    sc = _Scan(lengths)
     phi = rng.normal(size=(4, lengths.sum()))
     ref = np.empty_like(phi)
     for s0, n in zip(sc.starts, lengths):
         q = phi[:, s0]
         ref[:, s0] = q
         for j in range(1, n):
-            q = gy._qmul_soa(q, phi[:, s0 + j])
+            q = _qmul_soa(q, phi[:, s0 + j])
             ref[:, s0 + j] = q
     ref /= np.linalg.norm(ref, axis=0)
-    np.testing.assert_allclose(gy._segmented_scan(phi, sc.first, block), ref, atol=1e-12)
+    np.testing.assert_allclose(_segmented_scan(phi, sc.first, block), ref, atol=1e-12)
 
 
 # ---- calibration --------------------------------------------------------------------------
@@ -123,21 +130,21 @@ def test_step_jacobians_are_exact():
     rng = np.random.default_rng(5)
     a, b = rng.normal(0, 3, (30, 3)), rng.normal(0, 3, (30, 3))
     h = rng.uniform(0.005, 0.05, 30)
-    phi, parts = gy._step_quaternions(a, b, h)
-    Ga, Gb = gy._step_jacobians(a, b, h, phi, parts)
+    phi, parts = _step_quaternions(a, b, h)
+    Ga, Gb = _step_jacobians(a, b, h, phi, parts)
 
     def vec(aa, bb):
         inv = phi * [1, -1, -1, -1] / np.sum(phi ** 2, axis=1, keepdims=True)
-        return gy._qmul(inv, gy._step_quaternions(aa, bb, h)[0])[:, 1:]
+        return _qmul(inv, _step_quaternions(aa, bb, h)[0])[:, 1:]
 
     for i in range(3):
         d = np.zeros(3)
         d[i] = 1e-6
         np.testing.assert_allclose((vec(a + d, b) - vec(a - d, b)) / 2e-6, Ga[:, :, i], atol=1e-8)
         np.testing.assert_allclose((vec(a, b + d) - vec(a, b - d)) / 2e-6, Gb[:, :, i], atol=1e-8)
-    Ry = gy._qmatrix_soa(np.ascontiguousarray(rng.normal(size=(4, 30)) / 2), rows=False)
+    Ry = _qmatrix_soa(np.ascontiguousarray(rng.normal(size=(4, 30)) / 2), rows=False)
     Ry = Ry / 1.0
-    A, B = gy._weighted_step_jacobians(a.T.copy(), b.T.copy(), h, phi.T.copy(),
+    A, B = _weighted_step_jacobians(a.T.copy(), b.T.copy(), h, phi.T.copy(),
                                        tuple(v.T.copy() if np.ndim(v) == 2 else v for v in parts),
                                        np.moveaxis(Ry, 0, 2).copy())
     np.testing.assert_allclose(np.moveaxis(A, 2, 0), Ry @ Ga, atol=1e-13)
@@ -152,8 +159,8 @@ def test_problem_jacobian_matches_finite_differences(session, model, refine):
     p0 = np.r_[np.full(na, 0.01), 1.01, 0.99, 1.0, 0.01, -0.02, 0.015]
     free = np.ones(len(names), bool)
     free[-3:] = refine
-    grav = gy._gravity_directions(session.acc_true, session.static_bounds, 100)
-    prob = gy._Problem(session.t, session.gyro_raw, session.static_bounds, grav, model, free, p0)
+    grav = _gravity_directions(session.acc_true, session.static_bounds, 100)
+    prob = _Problem(session.t, session.gyro_raw, session.static_bounds, grav, model, free, p0)
     x = p0[free]
     np.testing.assert_allclose(prob.jacobian(x), approx_derivative(prob.residuals, x, method="3-point"),
                                atol=1e-8)
@@ -227,9 +234,9 @@ def test_xsens_recording_reproduces_the_imu_tk_configuration(xsens):
 
 
 def test_xsens_reproduces_imu_tks_own_output(xsens):
-    # imu_tk itself (C++/Ceres, its demo on this recording): gy.IMU_TK_XSENS_OUTPUT.
+    # imu_tk itself (C++/Ceres, its demo on this recording): data/imu/imu_tk_xsens/imu_tk_reference.json.
     rec, res = xsens
-    ref = gy.IMU_TK_XSENS_OUTPUT
+    ref = reference.imu_tk_xsens_output()
     assert (res.intervals.k, len(res.intervals)) == (ref["k"], ref["intervals"])
     # Our sums of squares are Ceres's ½ Σ r² doubled, for every multiplier tried.
     assert set(res.sum_costs) == set(ref["acc_cost"])
@@ -337,17 +344,17 @@ def test_rotations_about_one_axis_cannot_determine_everything():
                                            for _ in range(12)]]
     edges = np.diff(np.r_[0, still.astype(int), 0])
     b = np.c_[np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)] + [[5, -5]]
-    with pytest.raises(ValueError, match="do not determine"):
+    with pytest.raises(ValueError, match="do not determine"), pytest.warns(ConvergenceWarning):
         gy.calibrate(t, w, acc, b, t_init=4.0)
 
 
 def test_calibrate_imu_bad_input(session):
     with pytest.raises(ValueError, match="k_rule"):
-        gy.calibrate_imu(session.t, session.acc_raw, session.gyro_raw, k_rule="median")
+        gy.calibrate_imu(session.t, session.acc_raw, session.gyro_raw, g=9.81, k_rule="median")
     with pytest.raises(ValueError, match="share time stamps"):
-        gy.calibrate_imu(session.t, session.acc_raw, session.gyro_raw[:-1])
+        gy.calibrate_imu(session.t, session.acc_raw, session.gyro_raw[:-1], g=9.81)
     with pytest.raises(ValueError, match="static intervals"):
-        gy.calibrate_imu(session.t, session.acc_raw, session.gyro_raw, t_init=20.0, min_intervals=200)
+        gy.calibrate_imu(session.t, session.acc_raw, session.gyro_raw, g=9.81, t_init=20.0, min_intervals=200)
 
 
 # ---- start-up bias ------------------------------------------------------------------------
@@ -386,7 +393,7 @@ def test_startup_bias_reports_no_convergence():
     rng = np.random.default_rng(15)
     t = np.arange(3000) * 0.004
     b = gy.startup_bias(t, 0.05 * rng.standard_normal((3000, 3)), max_rounds=6)
-    assert not b.converged and b.rounds == 6 and "no two" in b.reason
+    assert not b.converged and b.rounds == 6 and "no two" in b.message
 
 
 @pytest.mark.parametrize(("kwargs", "match"), [
@@ -435,3 +442,170 @@ def test_static_intervals_object_is_accepted(session):
     found = static.static_intervals(session.t, session.acc_raw, t_init=20.0, g=9.8)
     cal = gy.calibrate(session.t, session.gyro_raw, session.acc_true, found, t_init=20.0)
     assert cal.residuals.shape == (len(found) - 1, 3)
+
+
+# ---- one shape for every calibration (issue 20) -------------------------------------------
+
+def test_gyro_calibration_is_a_fit_result(session):
+    cal = gy.calibrate(*_args(session), t_init=20.0)
+    assert cal.converged and cal.passed and cal.message == ""
+    assert cal.names == gy.param_names("full")
+    # Singular values of the column-normalised Jacobian, as every other fit (API-PLAN §1.11).
+    assert cal.singular_values[0] >= cal.singular_values[-1] > 0
+    assert 1.0 <= cal.condition < 1e3
+    np.testing.assert_allclose(cal.A, cal.T @ cal.K)
+    r = repr(cal)
+    assert len(r) <= MAX_REPR and r.startswith("GyroCalibration(model='full', 12 params, rms=") and "rad" in r
+
+
+def test_gyro_calibration_saves_and_loads(session):
+    import json
+    cal = gy.calibrate(*_args(session), t_init=20.0)
+    d = json.loads(json.dumps(cal.to_dict()))          # strict JSON
+    back = gy.GyroCalibration.from_dict(d)
+    assert back.model == "full" and back.names == cal.names and back.converged
+    np.testing.assert_array_equal(back.params, cal.params)
+    np.testing.assert_array_equal(back.std[:9], cal.std[:9])
+    raw = session.gyro_raw[:7]
+    np.testing.assert_array_equal(back.apply(raw), cal.apply(raw))
+    with pytest.raises(ValueError, match="holds a 'ImuCalibration', not a GyroCalibration"):
+        gy.GyroCalibration.from_dict({**d, "type": "ImuCalibration"})
+
+
+def test_gyro_fit_that_does_not_converge_warns(session, monkeypatch):
+    import functools
+
+    from mcsensors import optimize
+    monkeypatch.setattr(optimize, "levenberg_marquardt", functools.partial(optimize.levenberg_marquardt, max_iter=1))
+    with pytest.warns(ConvergenceWarning, match="the gyroscope fit"):
+        cal = gy.calibrate(*_args(session), t_init=20.0)
+    assert not cal.converged and not cal.passed and "did not converge" in cal.message
+    assert "NOT converged" in repr(cal)
+
+
+def test_imu_calibration_saves_and_loads(xsens):
+    import json
+    rec, res = xsens
+    assert res.converged
+    assert len(repr(res)) <= MAX_REPR
+    back = gy.ImuCalibration.from_dict(json.loads(json.dumps(res.to_dict())))
+    assert back.k_rule == "sum" and back.intervals is None
+    a0, w0 = res.apply(rec.acc[:5], rec.gyro[:5])
+    a1, w1 = back.apply(rec.acc[:5], rec.gyro[:5])
+    np.testing.assert_allclose(a1, a0, rtol=1e-12)
+    np.testing.assert_array_equal(w1, w0)
+    with pytest.raises(ValueError, match="'acc' and 'gyro'"):
+        gy.ImuCalibration.from_dict({"acc": {}})
+
+
+def test_containers_have_a_short_repr(session):
+    b = gy.startup_bias(session.t[:2000], session.gyro_true[:2000])
+    d = gy.gravity_drift(session.t, session.gyro_true, session.acc_true, session.static_bounds)
+    m = gy.measure(np.zeros((100, 3)), 0.01, rng=np.random.default_rng(0))
+    for obj in (b, d, m, session):
+        assert len(repr(obj)) <= MAX_REPR, type(obj).__name__
+
+
+def test_model_is_inferred_from_the_number_of_parameters():
+    raw = np.random.default_rng(3).normal(size=(4, 3))
+    for model in ("full", "lecture", "diagonal"):
+        p = TRUTH[-len(gy.param_names(model)):]
+        np.testing.assert_array_equal(gy.h_g(p, raw), gy.h_g(p, raw, model=model))
+    with pytest.raises(ValueError, match="6 .diagonal., 9 .lecture. or 12 .full."):
+        gy.model_matrices(np.zeros(7))
+
+
+def test_imu_tk_reference_is_a_data_file_with_provenance():
+    ref = reference.imu_tk_xsens_output()
+    assert set(ref) == {"acc", "gyro", "k", "intervals", "acc_cost", "gyro_cost", "run"}
+    assert set(ref["run"]) == {"seconds", "peak_rss_mb"} and sorted(ref["acc_cost"]) == list(range(2, 11))
+    source = datasets.path("imu", "imu_tk_xsens", "SOURCE.md").read_text(encoding="utf-8")
+    assert "imu_tk_reference.json" in source and "g++ 12" in source and "Ceres 2.1" in source
+
+
+# ---- exports ------------------------------------------------------------------------------
+
+def _rad_s_calibration(b):
+    return _calibration_from_params(np.r_[1.0, 1.0, 1.0, b], model="diagonal")
+
+
+@pytest.mark.parametrize("instance", [0, 1, 2])
+def test_px4_and_ardupilot_round_trip(instance):
+    cal = _rad_s_calibration([-0.01, 0.02, -0.005])
+    px4 = gy.to_px4(cal, instance=instance)
+    assert list(px4) == export.px4_names("gyro", instance)["OFF"]
+    assert list(px4.values()) == [0.01, -0.02, 0.005]            # PX4 corrects raw − OFF: OFF = −b'
+    np.testing.assert_array_equal(gy.from_px4(px4, instance=instance).b, cal.b)
+    ap = gy.to_ardupilot(cal, instance=instance)
+    assert list(ap) == export.ardupilot_names("gyro", instance)["OFFS"]
+    np.testing.assert_array_equal(gy.from_ardupilot(ap, instance=instance).b, cal.b)
+    raw = np.random.default_rng(0).normal(size=(5, 3))
+    np.testing.assert_allclose(cal.apply(raw), raw - np.array(list(px4.values())), atol=1e-15)
+
+
+def test_exports_use_the_documented_names():
+    cal = _rad_s_calibration([0.0, 0.0, 0.0])
+    assert "CAL_GYRO0_XOFF" in gy.to_px4(cal)
+    assert "INS_GYROFFS_X" in gy.to_ardupilot(cal)
+    assert "INS_GYR2OFFS_X" in gy.to_ardupilot(cal, instance=1)
+
+
+def test_startup_bias_exports_its_bias():
+    rng = np.random.default_rng(13)
+    t = np.arange(4000) * 0.004
+    b = gy.startup_bias(t, [0.01, -0.02, 0.005] + 2e-3 * rng.standard_normal((4000, 3)))
+    px4 = gy.to_px4(b)
+    np.testing.assert_array_equal(list(px4.values()), b.bias)   # a flight stack's offset is the reading at rest
+    np.testing.assert_array_equal(list(gy.to_ardupilot(b, instance=2).values()), b.bias)
+    np.testing.assert_array_equal(gy.from_px4(px4).b, -b.bias)
+
+
+def test_exports_refuse_misalignment_and_scales(session):
+    counts = _calibration_from_params(np.r_[np.full(3, 1 / 6258.0), 0.0, 0.0, 0.0], model="diagonal")
+    for to in (gy.to_px4, gy.to_ardupilot):
+        with pytest.raises(ValueError, match="offsets only .* model='diagonal' and raw in rad/s"):
+            to(counts)
+        with pytest.raises(ValueError, match="offsets only"):
+            to(_calibration_from_params(TRUTH))
+    with pytest.raises(ValueError, match="PX4 has gyroscope instances 0, 1, 2 and 3"):
+        gy.to_px4(_rad_s_calibration(np.zeros(3)), instance=4)
+    with pytest.raises(TypeError, match="GyroCalibration or a StartupBias"):
+        gy.to_px4({"b": 1})
+
+
+# ---- old spellings (one release, DeprecationWarning) --------------------------------------
+
+def test_old_spellings_warn_and_still_work(session):
+    cal = _calibration_from_params(TRUTH)
+    with pytest.warns(DeprecationWarning, match="mcsensors: GyroCalibration.param_names .* use GyroCalibration.names"):
+        assert cal.param_names == gy.param_names("full")
+    with pytest.warns(DeprecationWarning, match="mcsensors: mcsensors.gyroscope.IMU_TK_XSENS_OUTPUT"):
+        old = gy.IMU_TK_XSENS_OUTPUT
+    ref = reference.imu_tk_xsens_output()
+    assert old["seconds"] == ref["run"]["seconds"] and old["peak_rss_mb"] == ref["run"]["peak_rss_mb"]
+    assert old["gyro"] == ref["gyro"] and "run" not in old
+    with pytest.warns(DeprecationWarning, match=r"model_matrices\(params, 'lecture'\)"):
+        T, _, _ = gy.model_matrices([0.1, 0.2, 0.3, 1, 1, 1, 0, 0, 0], "lecture")
+    np.testing.assert_allclose(T, triaxial.misalignment_matrix(0.1, 0.2, 0.3))
+    with pytest.warns(DeprecationWarning, match=r"use h_g\(params, raw, model='full'\)"):
+        gy.h_g(TRUTH, np.zeros(3), "full")
+    with pytest.warns(DeprecationWarning, match="from_imu_tk"):
+        back = gy.from_imu_tk(*gy.to_imu_tk(cal).values())
+    np.testing.assert_allclose(back.params, TRUTH, atol=1e-15)
+    with pytest.warns(DeprecationWarning, match="to_px4"):
+        gy.to_px4(_rad_s_calibration(np.zeros(3)), 1)
+    b = gy.startup_bias(session.t[:2000], session.gyro_true[:2000])
+    with pytest.warns(DeprecationWarning, match="StartupBias.reason .* use StartupBias.message"):
+        assert b.reason == b.message
+
+
+def test_old_positional_options_warn():
+    with pytest.warns(DeprecationWarning, match=r"use simulate_session\(, acc_params=None, gyro_params="):
+        s = gy.simulate_session(None, TRUTH, 3, rng=np.random.default_rng(0))
+    assert len(s.static_bounds) == 4
+    # calibrate_imu(t, acc, gyro, g, t_init): both options keyword-only now; the old call gives the old answer.
+    s = gy.simulate_session(gyro_params=TRUTH, n_poses=14, rng=np.random.default_rng(3))
+    with pytest.warns(DeprecationWarning, match=r"use calibrate_imu\(t, acc_raw, gyro_raw, g=9.8, t_init=20.0\)"):
+        old = gy.calibrate_imu(s.t, s.acc_raw, s.gyro_raw, 9.8, 20.0)
+    new = gy.calibrate_imu(s.t, s.acc_raw, s.gyro_raw, g=9.8, t_init=20.0)
+    np.testing.assert_array_equal(old.gyro.params, new.gyro.params)
