@@ -47,10 +47,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import noise
-from .accelerometer import G, specific_force
-from .static import check_times
-from .triaxial import check_samples
+from . import noise, validation
+from ._compat import keyword_only, renamed, warn_deprecated
+from .accelerometer import specific_force
+from .constants import G
+from .results import FitResult, free_covariance
+from .validation import PLAUSIBLE_C, temperatures_c as _check_temp
 
 __all__ = [
     "TemperatureRangeWarning", "ThermalModel", "fit", "check_temperature", "compensate",
@@ -59,31 +61,8 @@ __all__ = [
     "warmed_up", "window_mean", "residual_bias", "to_px4", "from_px4",
 ]
 
-#: Temperatures (°C) outside this interval are refused as implausible for a sensor die.
-PLAUSIBLE_C = (-100.0, 200.0)
-
-
 class TemperatureRangeWarning(UserWarning):
     """A temperature lies outside the range the thermal model was fitted on (it was clamped)."""
-
-
-def _check_temp(temp_c, name: str = "temp_c", n: int | None = None) -> np.ndarray:
-    """Temperatures as a finite 1-D float array, in a plausible range of °C, or ``ValueError``."""
-    T = np.asarray(temp_c, dtype=float)
-    if T.ndim == 0:
-        T = T[None]
-    if T.ndim != 1:
-        raise ValueError(f"{name} must be a 1-D array of temperatures in °C, one per sample; got shape {T.shape}")
-    if n is not None and len(T) != n:
-        raise ValueError(f"{name} has {len(T)} temperatures but there are {n} samples: give one per sample")
-    if not np.isfinite(T).all():
-        bad = np.flatnonzero(~np.isfinite(T))
-        raise ValueError(f"{name} contains NaN or inf at {len(bad)} sample(s), first at {bad[0]}: drop them")
-    lo, hi = PLAUSIBLE_C
-    if len(T) and (T.min() < lo or T.max() > hi):
-        hint = (" (this looks like kelvin: subtract 273.15)" if T.min() > 200.0 else "")
-        raise ValueError(f"{name} spans {T.min():.1f} … {T.max():.1f}, outside {lo:.0f} … {hi:.0f} °C{hint}")
-    return T
 
 
 def _poly(coeffs, dT):
@@ -94,9 +73,17 @@ def _poly(coeffs, dT):
     return out
 
 
-@dataclass
-class ThermalModel:
+@dataclass(repr=False)
+class ThermalModel(FitResult):
     """Temperature-dependent bias and scale ``y = (1 + s(T)) ⊙ x + b(T)``, polynomials in ``ΔT = T − T_ref``.
+
+    A :class:`~mcsensors.results.FitResult`: ``params`` are the coefficients in the
+    order of ``names`` (``b0_x, b0_y, b0_z, b1_x, …`` for row ``k`` of ``bias_coeffs``,
+    then ``s0_x, …`` for ``scale_coeffs``), with ``std``/``covariance`` from the linear
+    least squares of :func:`fit` (``inf``/NaN for a model built by hand); ``rms`` is
+    ``sqrt(mean_k ‖r_k‖²)`` over the samples and ``rms_per_axis`` the RMS of each axis
+    (``rms`` was that per-axis vector until this release). ``bias`` is the additive
+    measurement bias (reading = truth + bias): :meth:`compensate` subtracts it.
 
     Attributes
     ----------
@@ -109,7 +96,7 @@ class ThermalModel:
     scale_coeffs : ndarray, shape (q + 1, 3), optional
         Relative scale error ``s(T)`` (dimensionless per K^k); ``None``: no scale term.
     residuals : ndarray, shape (N, 3), optional
-        Fit residuals (from :func:`fit`).
+        Fit residuals (from :func:`fit`; keyword only).
     n_temperatures : int
         Distinct temperatures the fit saw (at least ``min_step_c`` apart).
 
@@ -130,8 +117,10 @@ class ThermalModel:
     temp_min_c: float
     temp_max_c: float
     scale_coeffs: np.ndarray | None = None
-    residuals: np.ndarray | None = field(default=None, repr=False)
+    residuals: np.ndarray | None = field(default=None, kw_only=True)
     n_temperatures: int = 0
+
+    _saved = ("bias_coeffs", "t_ref_c", "temp_min_c", "temp_max_c", "scale_coeffs", "n_temperatures")
 
     def __post_init__(self):
         self.bias_coeffs = np.atleast_2d(np.asarray(self.bias_coeffs, dtype=float))
@@ -143,6 +132,15 @@ class ThermalModel:
                 raise ValueError(f"scale_coeffs must have shape (order + 1, 3), got {self.scale_coeffs.shape}")
         if not self.temp_min_c <= self.temp_max_c:
             raise ValueError(f"temp_min_c ({self.temp_min_c}) must not exceed temp_max_c ({self.temp_max_c})")
+        # params and names always follow the coefficients (the model is defined by those).
+        coeffs = [("b", self.bias_coeffs)] + ([] if self.scale_coeffs is None else [("s", self.scale_coeffs)])
+        self.names = tuple(f"{w}{k}_{ax}" for w, c in coeffs for k in range(len(c)) for ax in "xyz")
+        self.params = np.concatenate([c.ravel() for _, c in coeffs])
+        n = len(self.names)
+        if np.shape(self.std) != (n,):
+            self.std = np.full(n, np.inf)
+        if np.shape(self.covariance) != (n, n):
+            self.covariance = np.full((n, n), np.nan)
 
     @property
     def order(self) -> int:
@@ -150,9 +148,9 @@ class ThermalModel:
         return len(self.bias_coeffs) - 1
 
     @property
-    def rms(self) -> np.ndarray:
-        """RMS of the fit residuals per axis (NaN without residuals)."""
-        if self.residuals is None:
+    def rms_per_axis(self) -> np.ndarray:
+        """RMS of the fit residuals per axis (NaN without residuals); ``rms`` until this release."""
+        if self.residuals is None or np.size(self.residuals) == 0:
             return np.full(3, np.nan)
         return np.sqrt(np.mean(self.residuals ** 2, axis=0))
 
@@ -189,7 +187,7 @@ class ThermalModel:
 
     def predict(self, true, temp_c, *, clamp: bool = False) -> np.ndarray:
         """The forward model ``(1 + s(T)) ⊙ x + b(T)`` for true values ``x`` (N, 3) (no clamping by default)."""
-        x = check_samples(true, "true values")
+        x = validation.samples(true, "true values")
         T = _check_temp(temp_c, n=len(x))
         return self.scale(T, clamp=clamp) * x + self.bias(T, clamp=clamp)
 
@@ -199,24 +197,27 @@ class ThermalModel:
         Warns with :class:`TemperatureRangeWarning` when some temperature was
         clamped (``warn=False`` to silence; :func:`check_temperature` to refuse).
         """
-        y = check_samples(samples, "samples")
+        y = validation.samples(samples, "samples")
         T = _check_temp(temp_c, n=len(y))
         dT = self._dT(T, True, warn)
         scale = 1.0 if self.scale_coeffs is None else 1.0 + _poly(self.scale_coeffs, dT)
         return (y - _poly(self.bias_coeffs, dT)) / scale
 
-    def to_dict(self) -> dict:
-        """A JSON-safe dict (without residuals)."""
-        return {"bias_coeffs": self.bias_coeffs.tolist(), "t_ref_c": float(self.t_ref_c),
-                "temp_min_c": float(self.temp_min_c), "temp_max_c": float(self.temp_max_c),
-                "scale_coeffs": None if self.scale_coeffs is None else self.scale_coeffs.tolist()}
-
     @classmethod
     def from_dict(cls, d: dict) -> "ThermalModel":
-        """Inverse of :meth:`to_dict`."""
-        return cls(np.asarray(d["bias_coeffs"], float), float(d["t_ref_c"]), float(d["temp_min_c"]),
-                   float(d["temp_max_c"]),
-                   None if d.get("scale_coeffs") is None else np.asarray(d["scale_coeffs"], float))
+        """Inverse of :meth:`to_dict` (without residuals); also reads the dicts saved before issue 20.
+
+        Examples
+        --------
+        >>> m = ThermalModel(np.array([[0.1, 0.0, 0.0], [0.01, 0.0, 0.0]]), 25.0, 10.0, 50.0)
+        >>> ThermalModel.from_dict(m.to_dict()).bias([35.0])[0].round(6).tolist()
+        [0.2, 0.0, 0.0]
+        """
+        if isinstance(d, dict) and "params" not in d and "bias_coeffs" in d:
+            d = {**d, "params": {}}       # the old layout: the coefficients alone define the model
+        m = super().from_dict(d)
+        m.residuals = None
+        return m
 
 
 def compensate(model: ThermalModel, samples, temp_c, *, warn: bool = True) -> np.ndarray:
@@ -265,7 +266,8 @@ def check_temperature(temp_c, model: ThermalModel, *, margin_c: float = 0.0) -> 
     return T
 
 
-def distinct_temperatures(temp_c, min_step_c: float = 0.5) -> int:
+@keyword_only(1)
+def distinct_temperatures(temp_c, *, min_step_c: float = 0.5) -> int:
     """How many distinct temperatures a recording holds, at least ``min_step_c`` apart.
 
     A sensor held at one temperature reports many slightly different values
@@ -289,7 +291,8 @@ def distinct_temperatures(temp_c, min_step_c: float = 0.5) -> int:
     return count
 
 
-def fit(temp_c, samples, order: int = 3, *, t_ref_c: float | None = None, reference=None,
+@keyword_only(2)
+def fit(temp_c, samples, *, order: int = 3, t_ref_c: float | None = None, reference=None,
         scale_order: int | None = None, min_step_c: float = 0.5) -> ThermalModel:
     """Fit a thermal bias (and optionally scale) model from a recording at known input, by linear least squares.
 
@@ -323,7 +326,10 @@ def fit(temp_c, samples, order: int = 3, *, t_ref_c: float | None = None, refere
     Returns
     -------
     ThermalModel
-        Valid on the recorded range ``[min T, max T]``, with residuals.
+        Valid on the recorded range ``[min T, max T]``, with residuals, and the
+        1σ ``std`` and ``covariance`` of the coefficients (``σ̂² (DᵀD)⁻¹`` per axis,
+        ``σ̂²`` the residual variance of that axis; the axes are fitted independently,
+        so coefficients of different axes are uncorrelated).
 
     Raises
     ------
@@ -341,13 +347,13 @@ def fit(temp_c, samples, order: int = 3, *, t_ref_c: float | None = None, refere
     >>> np.allclose(m.bias_coeffs, truth.bias_coeffs), (m.temp_min_c, m.temp_max_c)
     (True, (20.0, 50.0))
     """
-    y = check_samples(samples, "samples")
+    y = validation.samples(samples, "samples")
     T = _check_temp(temp_c, n=len(y))
     if not isinstance(order, (int, np.integer)) or isinstance(order, bool) or order < 0:
         raise ValueError(f"order must be a non-negative integer, got {order!r}")
     if scale_order is not None and (not isinstance(scale_order, (int, np.integer)) or scale_order < 0):
         raise ValueError(f"scale_order must be None or a non-negative integer, got {scale_order!r}")
-    n_t = distinct_temperatures(T, min_step_c)
+    n_t = distinct_temperatures(T, min_step_c=min_step_c)
     need = order + 1 if scale_order is None else max(order, scale_order) + 1
     if n_t < need:
         raise ValueError(
@@ -361,7 +367,7 @@ def fit(temp_c, samples, order: int = 3, *, t_ref_c: float | None = None, refere
         x = np.zeros_like(y)
     else:
         x = np.asarray(reference, dtype=float)
-        x = np.broadcast_to(x, y.shape) if x.shape == (3,) else check_samples(x, "reference")
+        x = np.broadcast_to(x, y.shape) if x.shape == (3,) else validation.samples(x, "reference")
         if x.shape != y.shape:
             raise ValueError(f"reference must have shape (3,) or {y.shape}, got {x.shape}")
     tmin, tmax = float(T.min()), float(T.max())
@@ -374,6 +380,10 @@ def fit(temp_c, samples, order: int = 3, *, t_ref_c: float | None = None, refere
     bias = np.zeros((order + 1, 3))
     scale = None if scale_order is None else np.zeros((scale_order + 1, 3))
     resid = np.zeros_like(y)
+    nb = 3 * (order + 1)
+    n_par = nb + (0 if scale is None else 3 * (scale_order + 1))
+    std = np.full(n_par, np.inf)
+    cov = np.zeros((n_par, n_par))
     for i in range(3):
         if scale_order is None:
             D = V
@@ -397,8 +407,16 @@ def fit(temp_c, samples, order: int = 3, *, t_ref_c: float | None = None, refere
         bias[:, i] = coef[:order + 1] / powers
         if scale is not None:
             scale[:, i] = coef[order + 1:] / h ** np.arange(scale_order + 1)
+        # Uncertainty in the scaled variable u, carried to ΔT by the same division by h^k.
+        std_u, cov_u = free_covariance(D.T @ D, resid[:, i], np.ones(D.shape[1], bool), len(y))
+        back = 1.0 / np.r_[powers, [] if scale is None else h ** np.arange(scale_order + 1)]
+        # Parameter j of this axis sits at row k of its block: index 3 k + i (then the scale block).
+        idx = np.r_[3 * np.arange(order + 1) + i, [] if scale is None else nb + 3 * np.arange(scale_order + 1) + i]
+        idx = idx.astype(int)
+        std[idx] = std_u * back
+        cov[np.ix_(idx, idx)] = cov_u * np.outer(back, back)
     return ThermalModel(bias_coeffs=bias, t_ref_c=t_ref, temp_min_c=tmin, temp_max_c=tmax,
-                        scale_coeffs=scale, residuals=resid, n_temperatures=n_t)
+                        scale_coeffs=scale, residuals=resid, n_temperatures=n_t, std=std, covariance=cov)
 
 
 def typical_acc_model() -> ThermalModel:
@@ -569,8 +587,7 @@ def simulate_warmup(duration: float = 900.0, *, rate: float = 50.0, ambient_c=25
     >>> bool(abs(h.temp_true_c[-1] - 50.0) < 0.2)
     True
     """
-    if not isinstance(rng, np.random.Generator):
-        raise ValueError("rng must be a numpy.random.Generator, e.g. np.random.default_rng(0)")
+    validation.generator(rng)
     if not (np.isfinite(duration) and duration > 0 and np.isfinite(rate) and rate > 0):
         raise ValueError(f"duration and rate must be positive, got {duration} s and {rate} Hz")
     n = int(round(duration * rate))
@@ -626,13 +643,6 @@ def simulate_warmup(duration: float = 900.0, *, rate: float = 50.0, ambient_c=25
 
 # ---- what the homework computes -----------------------------------------------------------
 
-def _check_t(t, n=None):
-    t = np.asarray(t, dtype=float)
-    if t.ndim != 1 or (n is not None and len(t) != n):
-        raise ValueError(f"t must be a 1-D array of time stamps (s), one per sample; got shape {t.shape}")
-    return check_times(t, len(t), regular=False, min_samples=1)
-
-
 def warmed_up(t, temp_c, setpoint_c: float, *, tol_c: float = 0.5, hold: float = 10.0) -> float:
     """When the "IMU warming up" message goes away: the first time the temperature has stayed within ``tol_c`` of the set point for ``hold`` seconds.
 
@@ -653,7 +663,7 @@ def warmed_up(t, temp_c, setpoint_c: float, *, tol_c: float = 0.5, hold: float =
     >>> warmed_up(t, T, 50.0, tol_c=0.5, hold=10.0)
     35.0
     """
-    t = _check_t(t)
+    t = validation.times(t, regular=False, min_samples=1)
     T = _check_temp(temp_c, n=len(t))
     if not (tol_c > 0 and hold >= 0):
         raise ValueError("tol_c must be positive and hold non-negative")
@@ -671,33 +681,33 @@ def warmed_up(t, temp_c, setpoint_c: float, *, tol_c: float = 0.5, hold: float =
     return float(t[cand[0]])
 
 
-def window_mean(t, samples, window) -> np.ndarray:
-    """Mean of the samples with ``window[0] ≤ t < window[1]``, shape ``(3,)``.
+@renamed(window="span")
+def window_mean(t, samples, span) -> np.ndarray:
+    """Mean of the samples with ``span[0] ≤ t < span[1]`` (a span of time, s), shape ``(3,)``.
+
+    ``window=`` is the old keyword of ``span``.
 
     Examples
     --------
     >>> window_mean([0.0, 1.0, 2.0, 3.0], np.arange(12.0).reshape(4, 3), (1.0, 3.0)).tolist()
     [4.5, 5.5, 6.5]
     """
-    x = check_samples(samples, "samples")
-    t = _check_t(t, len(x))
-    t0, t1 = (float(v) for v in window)
-    sel = (t >= t0) & (t < t1)
-    if not t0 < t1:
-        raise ValueError(f"a window must have start < stop, got {window}")
-    if not sel.any():
-        raise ValueError(f"no sample lies in the window {t0} … {t1} s (the record spans {t[0]} … {t[-1]} s)")
-    return x[sel].mean(axis=0)
+    x = validation.samples(samples, "samples")
+    t = validation.times(t, len(x), regular=False, min_samples=1)
+    # The messages still say "window" (the homework's word for it).
+    return x[validation.span(span, t, name="window")].mean(axis=0)
 
 
-def residual_bias(t, samples, cal_window, use_window) -> np.ndarray:
-    """Bias left when a constant bias is calibrated in one window and removed in another (still sensor).
+@renamed(cal_window="cal_span", use_window="use_span")
+def residual_bias(t, samples, cal_span, use_span) -> np.ndarray:
+    """Bias left when a constant bias is calibrated in one span of time and removed in another (still sensor).
 
-    ``mean(y | use_window) − mean(y | cal_window)``: what remains in the
-    corrected reading during ``use_window`` if the bias is taken as the mean
-    over ``cal_window`` (the power-on gyro calibration, or an accelerometer
+    ``mean(y | use_span) − mean(y | cal_span)``: what remains in the
+    corrected reading during ``use_span`` if the bias is taken as the mean
+    over ``cal_span`` (the power-on gyro calibration, or an accelerometer
     calibration made at another temperature), for a sensor whose true input
-    is the same in both windows.
+    is the same in both. Spans are ``(t_start, t_stop)`` in seconds;
+    ``cal_window=``/``use_window=`` are the old keywords.
 
     Examples
     --------
@@ -706,7 +716,7 @@ def residual_bias(t, samples, cal_window, use_window) -> np.ndarray:
     >>> np.round(np.rad2deg(r), 2)                                      # °/s
     array([ 0.26, -0.2 ,  0.53])
     """
-    return window_mean(t, samples, use_window) - window_mean(t, samples, cal_window)
+    return window_mean(t, samples, use_span) - window_mean(t, samples, cal_span)
 
 
 # ---- PX4 parameters ------------------------------------------------------------------------
@@ -714,10 +724,21 @@ def residual_bias(t, samples, cal_window, use_window) -> np.ndarray:
 _PX4_TYPE = {"accel": "A", "gyro": "G"}
 
 
-def to_px4(model: ThermalModel, sensor: str = "gyro", instance: int = 0) -> dict:
+def _px4_prefix(sensor, instance, who):
+    """``TC_<A|G><instance>``; ``sensor`` is required (it was positional with the default ``'gyro'``)."""
+    if sensor is None:
+        warn_deprecated(f"{who}(...) without sensor= (it meant sensor='gyro')", f"{who}(..., sensor='gyro')",
+                        stacklevel=5)   # the caller of to_px4, past keyword_only's wrapper
+        sensor = "gyro"
+    validation.choice(sensor, _PX4_TYPE, "sensor")
+    return sensor, f"TC_{_PX4_TYPE[sensor]}{instance}"
+
+
+@keyword_only(1)
+def to_px4(model: ThermalModel, *, sensor: str | None = None, instance: int = 0) -> dict:
     """PX4 thermal-compensation parameters ``TC_<A|G><i>_X<k>_<axis>``, ``_TREF``, ``_TMIN``, ``_TMAX``.
 
-    PX4 computes ``offset = Σ_k X_k ΔT^k`` with ``ΔT = T − TREF`` (``T``
+    ``sensor`` (``'accel'`` or ``'gyro'``) is required. PX4 computes ``offset = Σ_k X_k ΔT^k`` with ``ΔT = T − TREF`` (``T``
     clamped to ``[TMIN, TMAX]``) and corrects ``(raw − offset) · SCL``: the same
     model with a bias polynomial of order ≤ 3 and a constant scale (``TC_A<i>_SCL_<axis>``
     for the accelerometer only, ``1 / (1 + s₀)``).
@@ -729,12 +750,11 @@ def to_px4(model: ThermalModel, sensor: str = "gyro", instance: int = 0) -> dict
 
     Examples
     --------
-    >>> p = to_px4(fit(np.linspace(20, 60, 50), np.zeros((50, 3)), order=3), "gyro")
+    >>> p = to_px4(fit(np.linspace(20, 60, 50), np.zeros((50, 3)), order=3), sensor="gyro")
     >>> sorted(k for k in p if not k.startswith("TC_G0_X"))
     ['TC_G0_TMAX', 'TC_G0_TMIN', 'TC_G0_TREF']
     """
-    if sensor not in _PX4_TYPE:
-        raise ValueError(f"sensor must be 'accel' or 'gyro', got {sensor!r}")
+    sensor, p = _px4_prefix(sensor, instance, "to_px4")
     if model.order > 3:
         raise ValueError(f"PX4 stores offset polynomials up to order 3; this model has order {model.order}")
     sc = model.scale_coeffs
@@ -742,7 +762,6 @@ def to_px4(model: ThermalModel, sensor: str = "gyro", instance: int = 0) -> dict
         raise ValueError("PX4 assumes scale factors independent of temperature: fit with scale_order=0 or None")
     if sc is not None and sensor == "gyro" and np.any(sc != 0):
         raise ValueError("PX4's gyro thermal compensation has no scale factor")
-    p = f"TC_{_PX4_TYPE[sensor]}{instance}"
     c = np.zeros((4, 3))
     c[:model.order + 1] = model.bias_coeffs
     out = {f"{p}_X{k}_{i}": float(c[k, i]) for k in range(4) for i in range(3)}
@@ -754,11 +773,10 @@ def to_px4(model: ThermalModel, sensor: str = "gyro", instance: int = 0) -> dict
     return out
 
 
-def from_px4(params: dict, sensor: str = "gyro", instance: int = 0) -> ThermalModel:
-    """Inverse of :func:`to_px4` (order-3 bias, constant scale for the accelerometer)."""
-    if sensor not in _PX4_TYPE:
-        raise ValueError(f"sensor must be 'accel' or 'gyro', got {sensor!r}")
-    p = f"TC_{_PX4_TYPE[sensor]}{instance}"
+@keyword_only(1)
+def from_px4(params: dict, *, sensor: str | None = None, instance: int = 0) -> ThermalModel:
+    """Inverse of :func:`to_px4` (order-3 bias, constant scale for the accelerometer); ``sensor`` is required."""
+    sensor, p = _px4_prefix(sensor, instance, "from_px4")
     try:
         c = np.array([[params[f"{p}_X{k}_{i}"] for i in range(3)] for k in range(4)], float)
         tref, tmin, tmax = (float(params[f"{p}_{n}"]) for n in ("TREF", "TMIN", "TMAX"))

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from mcsensors import thermal as th
+from mcsensors.results import MAX_REPR
 
 
 def _truth(order=3, seed=0, scale=False):
@@ -89,7 +90,8 @@ def test_fit_with_noise_is_within_its_scatter_and_default_reference_is_mid_range
     grid = np.linspace(T.min(), T.max(), 50)
     # A 3-coefficient LS fit of 5000 points: the curve is good to a few sigma / sqrt(N).
     assert np.abs(m.bias(grid) - truth.bias(grid)).max() < 5 * sigma * np.sqrt(3 / 5000) * 3
-    np.testing.assert_allclose(m.rms, sigma, rtol=0.05)
+    np.testing.assert_allclose(m.rms_per_axis, sigma, rtol=0.05)
+    assert m.rms == pytest.approx(np.sqrt(np.sum(m.rms_per_axis ** 2)))   # the norm over the three axes
 
 
 def test_fit_with_scale_needs_and_uses_several_orientations():
@@ -157,28 +159,28 @@ def test_fit_refuses_bad_orders_and_samples():
 def test_px4_round_trip_and_its_limits():
     T = np.linspace(15.0, 65.0, 100)
     m = th.fit(T, _truth(3, seed=6).bias(T), order=3, t_ref_c=40.0)
-    p = th.to_px4(m, "gyro", instance=1)
+    p = th.to_px4(m, sensor="gyro", instance=1)
     assert p["TC_G1_TREF"] == 40.0 and p["TC_G1_TMIN"] == 15.0 and p["TC_G1_TMAX"] == 65.0
     assert p["TC_G1_X3_2"] == pytest.approx(m.bias_coeffs[3, 2])
-    back = th.from_px4(p, "gyro", instance=1)
+    back = th.from_px4(p, sensor="gyro", instance=1)
     np.testing.assert_allclose(back.bias(T), m.bias(T))
     lower = th.fit(T, _truth(1, seed=7).bias(T), order=1)
-    assert th.to_px4(lower, "accel")["TC_A0_X3_0"] == 0.0
+    assert th.to_px4(lower, sensor="accel")["TC_A0_X3_0"] == 0.0
     acc = th.ThermalModel(m.bias_coeffs, 40.0, 15.0, 65.0, scale_coeffs=np.array([[0.01, 0.0, -0.02]]))
-    pa = th.to_px4(acc, "accel")
+    pa = th.to_px4(acc, sensor="accel")
     assert pa["TC_A0_SCL_0"] == pytest.approx(1 / 1.01)
     y = np.ones((100, 3))
-    np.testing.assert_allclose(th.from_px4(pa, "accel").compensate(y, T), acc.compensate(y, T))
+    np.testing.assert_allclose(th.from_px4(pa, sensor="accel").compensate(y, T), acc.compensate(y, T))
     with pytest.raises(ValueError, match="up to order 3"):
-        th.to_px4(th.fit(T, _truth(4).bias(T), order=4))
+        th.to_px4(th.fit(T, _truth(4).bias(T), order=4), sensor="gyro")
     with pytest.raises(ValueError, match="independent of temperature"):
-        th.to_px4(_truth(scale=True), "accel")
+        th.to_px4(_truth(scale=True), sensor="accel")
     with pytest.raises(ValueError, match="no scale factor"):
-        th.to_px4(acc, "gyro")
+        th.to_px4(acc, sensor="gyro")
     with pytest.raises(ValueError, match="missing"):
-        th.from_px4({}, "gyro")
-    with pytest.raises(ValueError, match="'accel' or 'gyro'"):
-        th.to_px4(m, "baro")
+        th.from_px4({}, sensor="gyro")
+    with pytest.raises(ValueError, match="unknown sensor 'baro': choose one of 'accel', 'gyro'"):
+        th.to_px4(m, sensor="baro")
 
 
 # ---- the board, the heater and the simulator ----------------------------------------------
@@ -320,5 +322,83 @@ def test_window_errors():
         th.window_mean(t, x, (20.0, 30.0))
     with pytest.raises(ValueError, match="start < stop"):
         th.window_mean(t, x, (5.0, 5.0))
-    with pytest.raises(ValueError, match="one per sample"):
+    with pytest.raises(ValueError, match="t has 5 time stamps but samples has 10 rows"):
         th.window_mean(t[:5], x, (0.0, 5.0))
+
+
+# ---- one shape for every calibration (issue 20) -------------------------------------------
+
+def _noisy_fit(order=2, seed=8):
+    truth = _truth(order, seed=seed)
+    rng = np.random.default_rng(seed)
+    T = np.sort(rng.uniform(15.0, 55.0, 3000))
+    return T, truth.bias(T) + 1e-3 * rng.standard_normal((3000, 3))
+
+
+def test_thermal_model_is_a_fit_result():
+    T, y = _noisy_fit()
+    m = th.fit(T, y, order=2, t_ref_c=25.0)
+    assert m.names == ("b0_x", "b0_y", "b0_z", "b1_x", "b1_y", "b1_z", "b2_x", "b2_y", "b2_z")
+    np.testing.assert_array_equal(m.params, m.bias_coeffs.ravel())
+    assert m.converged and m.passed and m.message == ""
+    r = repr(m)
+    assert len(r) <= MAX_REPR and r.startswith("ThermalModel(9 params, rms=") and "b0_x=" in r
+    with_scale = _truth(scale=True)
+    assert with_scale.names[-3:] == ("s1_x", "s1_y", "s1_z") and len(with_scale.params) == 18
+    assert np.isinf(with_scale.std).all()                     # built by hand: no uncertainty
+
+
+def test_thermal_std_is_the_linear_least_squares_one():
+    T, y = _noisy_fit()
+    m = th.fit(T, y, order=2, t_ref_c=25.0)
+    D = np.vander(T - 25.0, 3, increasing=True)
+    for i in range(3):
+        r = y[:, i] - D @ m.bias_coeffs[:, i]
+        cov = np.linalg.inv(D.T @ D) * (r @ r) / (len(T) - 3)
+        idx = 3 * np.arange(3) + i
+        np.testing.assert_allclose(m.covariance[np.ix_(idx, idx)], cov, rtol=1e-6)
+        np.testing.assert_allclose(m.std[idx], np.sqrt(np.diag(cov)), rtol=1e-6)
+    assert m.covariance[0, 1] == 0.0                       # the axes are fitted independently
+    truth = _truth(2, seed=8)
+    assert (np.abs(m.params - truth.params) < 5 * m.std).all()
+
+
+def test_thermal_model_saves_and_loads_both_layouts():
+    import json
+    T, y = _noisy_fit()
+    m = th.fit(T, y, order=2, t_ref_c=25.0)
+    d = json.loads(json.dumps(m.to_dict()))
+    assert d["type"] == "ThermalModel" and d["bias_coeffs"] == m.bias_coeffs.tolist()
+    back = th.ThermalModel.from_dict(d)
+    np.testing.assert_array_equal(back.bias_coeffs, m.bias_coeffs)
+    np.testing.assert_array_equal(back.std, m.std)
+    assert back.residuals is None and np.isnan(back.rms) and np.isnan(back.rms_per_axis).all()
+    assert (back.t_ref_c, back.temp_min_c, back.temp_max_c, back.n_temperatures) == \
+        (m.t_ref_c, m.temp_min_c, m.temp_max_c, m.n_temperatures)
+    # A dict saved before issue 20 had the coefficients only.
+    old = {"bias_coeffs": m.bias_coeffs.tolist(), "t_ref_c": 25.0, "temp_min_c": 15.0, "temp_max_c": 55.0,
+           "scale_coeffs": None}
+    np.testing.assert_array_equal(th.ThermalModel.from_dict(old).bias(T), th.ThermalModel(m.bias_coeffs, 25.0, 15.0,
+                                                                                          55.0).bias(T))
+
+
+def test_old_spellings_warn_and_still_work():
+    t = np.arange(10.0)
+    x = np.arange(30.0).reshape(10, 3)
+    with pytest.warns(DeprecationWarning, match=r"window_mean\(window=\) .* use window_mean\(span=\)"):
+        np.testing.assert_array_equal(th.window_mean(t, x, window=(2.0, 4.0)), th.window_mean(t, x, span=(2.0, 4.0)))
+    with pytest.warns(DeprecationWarning, match=r"residual_bias\(cal_window=\)"):
+        r = th.residual_bias(t, x, cal_window=(0.0, 2.0), use_span=(8.0, 10.0))
+    np.testing.assert_array_equal(r, th.residual_bias(t, x, (0.0, 2.0), (8.0, 10.0)))
+    T = np.linspace(20.0, 40.0, 50)
+    m = th.fit(T, np.zeros((50, 3)), order=1)
+    with pytest.warns(DeprecationWarning, match=r"use fit\(temp_c, samples, order=1\)"):
+        assert th.fit(T, np.zeros((50, 3)), 1).order == 1
+    with pytest.warns(DeprecationWarning, match="min_step_c=5.0"):
+        assert th.distinct_temperatures(T, 5.0) == th.distinct_temperatures(T, min_step_c=5.0)
+    with pytest.warns(DeprecationWarning, match=r"use to_px4\(model, sensor='accel'\)"):
+        assert th.to_px4(m, "accel") == th.to_px4(m, sensor="accel")
+    with pytest.warns(DeprecationWarning, match="without sensor= .it meant sensor='gyro'"):
+        assert th.to_px4(m) == th.to_px4(m, sensor="gyro")
+    with pytest.warns(DeprecationWarning, match=r"from_px4\(params, 'gyro'\)"):
+        th.from_px4(th.to_px4(m, sensor="gyro"), "gyro")
