@@ -41,23 +41,24 @@ from scipy.optimize import nnls
 from scipy.signal import lfilter
 from scipy.stats import chi2
 
+from . import validation
+from ._compat import keyword_only
+from .results import FitResult, ShortRepr
+
 __all__ = ["white_noise", "random_walk", "flicker_noise", "gauss_markov", "simulate",
            "allan_deviation", "AllanDeviation", "identify_noise", "NoiseFit"]
 
 
-def _check_rng(rng):
-    if not isinstance(rng, np.random.Generator):
-        raise ValueError("rng must be a numpy.random.Generator, e.g. np.random.default_rng(0)")
+# The checks every generator makes, with the names of its arguments in the messages.
+_check_rng = validation.generator
 
 
 def _check_dt(dt):
-    if not np.isfinite(dt) or dt <= 0:
-        raise ValueError(f"the sample interval dt must be positive, got {dt}")
+    validation.positive(dt, "the sample interval dt")
 
 
 def _check_n(n):
-    if not isinstance(n, (int, np.integer)) or isinstance(n, bool) or n < 1:
-        raise ValueError(f"the number of samples n must be a positive integer, got {n!r}")
+    validation.count(n, "the number of samples n")
 
 
 def white_noise(n: int, density, dt: float, *, rng: np.random.Generator, axes: int = 3) -> np.ndarray:
@@ -205,7 +206,7 @@ def _edf(kind: str, N: int, m: np.ndarray) -> np.ndarray:
 
 
 @dataclass
-class AllanDeviation:
+class AllanDeviation(ShortRepr):
     """Overlapping Allan deviation of a still recording.
 
     Attributes
@@ -258,7 +259,8 @@ def _local_slope(taus, adev):
     return np.apply_along_axis(lambda v: np.convolve(v, k, mode="valid"), 0, pad)
 
 
-def allan_deviation(x, dt: float, taus=None, *, n_taus: int = 60, confidence: float = 0.683,
+@keyword_only(2)
+def allan_deviation(x, dt: float, *, taus=None, n_taus: int = 60, confidence: float = 0.683,
                     noise_type: str = "auto") -> AllanDeviation:
     """Overlapping Allan deviation of ``x`` sampled every ``dt`` seconds, with confidence bounds.
 
@@ -306,8 +308,7 @@ def allan_deviation(x, dt: float, taus=None, *, n_taus: int = 60, confidence: fl
         raise ValueError(f"x must have shape (N,) or (N, axes), got {x.shape}")
     if not np.isfinite(x).all():
         raise ValueError("x contains NaN or inf: cut the recording to a clean stretch first")
-    if not np.isfinite(dt) or dt <= 0:
-        raise ValueError(f"the sample interval dt must be positive, got {dt}")
+    _check_dt(dt)
     if not 0 < confidence < 1:
         raise ValueError(f"confidence must lie between 0 and 1, got {confidence}")
     if noise_type != "auto" and noise_type not in _SLOPES:
@@ -360,8 +361,8 @@ def allan_deviation(x, dt: float, taus=None, *, n_taus: int = 60, confidence: fl
                           confidence=float(confidence), n=n)
 
 
-@dataclass
-class NoiseFit:
+@dataclass(repr=False)
+class NoiseFit(FitResult):
     """Noise parameters read from an Allan deviation (IEEE Std 952 terms).
 
     ``white`` is the white-noise density ``N`` (unit/√Hz: angle or velocity
@@ -369,13 +370,31 @@ class NoiseFit:
     random walk ``K`` (unit·√Hz, i.e. unit/s per √s). With ``method="slopes"``
     a term whose slope never shows in the curve is ``nan``. ``tau_floor`` is
     the averaging time at the minimum of the curve (s).
+
+    A :class:`~mcsensors.results.FitResult` with ``params = (white,
+    bias_instability, random_walk)``; ``std`` is NaN (neither reading gives
+    one), and ``residuals`` (from :func:`identify_noise`) are the relative
+    errors ``model(τ)/σ(τ) − 1`` of the curve at the ``τ`` it was read from.
     """
 
-    white: float
-    bias_instability: float
-    random_walk: float
+    white: float = float("nan")
+    bias_instability: float = float("nan")
+    random_walk: float = float("nan")
     method: str = "fit"
     tau_floor: float = float("nan")
+
+    _saved = ("method", "tau_floor")
+
+    def __post_init__(self):
+        terms = (self.white, self.bias_instability, self.random_walk)
+        if np.size(self.params) == 3 and np.isnan(terms).all():     # rebuilt from params (from_dict)
+            self.white, self.bias_instability, self.random_walk = map(float, self.params)
+        self.params = np.array([self.white, self.bias_instability, self.random_walk], dtype=float)
+        self.names = ("white", "bias_instability", "random_walk")
+        if np.shape(self.std) != (3,):
+            self.std = np.full(3, np.nan)
+        if np.shape(self.covariance) != (3, 3):
+            self.covariance = np.full((3, 3), np.nan)
 
     def model(self, taus):
         """The fitted Allan deviation at ``taus``."""
@@ -440,7 +459,9 @@ def identify_noise(taus, adev, *, method: str = "fit", edf=None, slope_tol: floa
             raise ValueError("edf must have the same shape as taus")
         A = np.c_[1 / taus, np.full_like(taus, _B_FACTOR), taus / 3] / adev[:, None] ** 2
         coef, _ = nnls(A * w[:, None], w)
-        return NoiseFit(*map(float, np.sqrt(coef)), method="fit", tau_floor=tau_floor)
+        fit = NoiseFit(*map(float, np.sqrt(coef)), method="fit", tau_floor=tau_floor)
+        fit.residuals = fit.model(taus) / adev - 1
+        return fit
     if method != "slopes":
         raise ValueError(f"unknown method {method!r}: use 'fit' or 'slopes'")
     slope = _local_slope(taus, adev)
@@ -451,4 +472,6 @@ def identify_noise(taus, adev, *, method: str = "fit", edf=None, slope_tol: floa
     i = int(np.argmin(adev))
     has_floor = 0 < i < len(adev) - 1 or abs(slope[i]) < slope_tol
     B = float(adev[i] / np.sqrt(_B_FACTOR)) if has_floor else np.nan
-    return NoiseFit(N, B, K, method="slopes", tau_floor=tau_floor)
+    fit = NoiseFit(N, B, K, method="slopes", tau_floor=tau_floor)
+    fit.residuals = fit.model(taus) / adev - 1
+    return fit

@@ -163,3 +163,40 @@ def test_identify_on_multi_axis_needs_an_axis():
     with pytest.raises(ValueError, match="axis"):
         ad.identify()
     assert ad.identify(1).white == pytest.approx(1.0, rel=0.1)
+
+
+# ---- one shape for every result (issue 20) ------------------------------------------------
+
+def test_results_have_a_short_repr_and_noise_fit_is_a_fit_result():
+    from mcsensors.results import MAX_REPR
+    x = noise.simulate(100_000, 0.01, white=1e-3, random_walk=1e-4, rng=np.random.default_rng(30), axes=3)
+    ad = noise.allan_deviation(x, 0.01)
+    assert len(repr(ad)) <= MAX_REPR and repr(ad).startswith("AllanDeviation(taus=<array")
+    fit = ad.identify(0)
+    assert fit.names == ("white", "bias_instability", "random_walk")
+    np.testing.assert_array_equal(fit.params, [fit.white, fit.bias_instability, fit.random_walk])
+    assert np.isnan(fit.std).all() and fit.converged
+    assert fit.residuals.shape == ad.taus.shape and 0 < fit.rms < 0.2          # relative errors of the curve
+    assert len(repr(fit)) <= MAX_REPR and "white=" in repr(fit)
+
+
+def test_noise_fit_saves_and_loads():
+    import json
+    t = np.logspace(-2, 3, 50)
+    fit = noise.identify_noise(t, np.sqrt(0.01 ** 2 / t + 0.001 ** 2 * t / 3))
+    back = noise.NoiseFit.from_dict(json.loads(json.dumps(fit.to_dict())))
+    assert (back.white, back.bias_instability, back.random_walk) == (fit.white, fit.bias_instability, fit.random_walk)
+    assert back.method == "fit" and back.tau_floor == fit.tau_floor
+    np.testing.assert_array_equal(back.model(t), fit.model(t))
+
+
+def test_old_positional_taus_warn():
+    x = noise.white_noise(10_000, 1.0, 1.0, rng=np.random.default_rng(5), axes=1)[:, 0]
+    with pytest.warns(DeprecationWarning, match=r"use allan_deviation\(x, dt, taus=\[1, 10\]\)"):
+        old = noise.allan_deviation(x, 1.0, [1, 10])
+    np.testing.assert_array_equal(old.adev, noise.allan_deviation(x, 1.0, taus=[1, 10]).adev)
+
+
+def test_sample_interval_message():
+    with pytest.raises(ValueError, match="the sample interval dt must be a positive number, got -1.0"):
+        noise.white_noise(10, 1.0, -1.0, rng=np.random.default_rng(0))
