@@ -6,7 +6,7 @@ Run: ``.venv/bin/python benchmarks/bench_gyroscope.py [--quick]``
    configured like imu_tk's demo, split into its two stages. Target: under
    0.5 s in process (imu_tk's C++/Ceres, built here against Debian's Ceres 2.1,
    takes 0.67–0.89 s for both stages on this 2-core machine:
-   ``gyroscope.IMU_TK_XSENS_OUTPUT["seconds"]``).
+   ``gyroscope.reference.imu_tk_xsens_output()["run"]["seconds"]``).
    Baselines in the same process, on the same intervals and gravity directions:
 
    * ``scipy-fd``: ``scipy.optimize.least_squares(method="lm")`` on our
@@ -41,6 +41,9 @@ from scipy.optimize import least_squares
 
 from mcsensors import datasets, noise, static
 from mcsensors import gyroscope as gy
+from mcsensors.gyroscope.calibration import _Problem
+from mcsensors.gyroscope.quaternions import _qmatrix
+from mcsensors.gyroscope.reference import imu_tk_xsens_output
 
 
 def best_of(f, repeat):
@@ -60,7 +63,7 @@ def loop_residual(t, gyro_unbiased, scale, bounds, gravity):
         q = np.array([1.0, 0.0, 0.0, 0.0])
         for j in range(bounds[p, 1] - 1, bounds[p + 1, 0] - 1):
             q = gy.quaternion_rk4_step(q, gyro_unbiased[j] * scale, gyro_unbiased[j + 1] * scale, t[j + 1] - t[j])
-        R = gy._qmatrix(q)
+        R = _qmatrix(q)
         r.append(R.T @ gravity[p] - gravity[p + 1])
     return np.concatenate(r)
 
@@ -68,6 +71,7 @@ def loop_residual(t, gyro_unbiased, scale, bounds, gravity):
 def xsens(repeat):
     rec = datasets.load_imu_tk_xsens()
     cfg = gy.IMU_TK_XSENS
+    imu_tk_seconds = imu_tk_xsens_output()["run"]["seconds"]
     print("1. calibrate_imu on the Xsens recording (real), imu_tk's demo configuration")
     wall, cpu, res = best_of(lambda: gy.calibrate_imu(rec.t, rec.acc, rec.gyro, **cfg), repeat)
     s_wall, s_cpu, found = best_of(lambda: static.static_intervals(
@@ -76,14 +80,14 @@ def xsens(repeat):
     g_wall, g_cpu, gcal = best_of(lambda: gy.calibrate(rec.t, rec.gyro, acc_cal, found, scale0=cfg["gyro_scale0"]),
                                   repeat)
     print(f"   whole pipeline        {wall:7.3f} s wall  {cpu:7.3f} s CPU   (target < 0.5 s; imu_tk "
-          f"{min(gy.IMU_TK_XSENS_OUTPUT['seconds']):.2f}–{max(gy.IMU_TK_XSENS_OUTPUT['seconds']):.2f} s measured)")
+          f"{min(imu_tk_seconds):.2f}–{max(imu_tk_seconds):.2f} s measured)")
     print(f"   static + accelerometer {s_wall:6.3f} s wall  {s_cpu:7.3f} s CPU   ({len(found)} intervals, k = {found.k})")
     print(f"   gyroscope              {g_wall:6.3f} s wall  {g_cpu:7.3f} s CPU   ({gcal.iterations} evaluations, "
           f"{int((found.bounds[1:, 0] - found.bounds[:-1, 1]).sum())} RK4 steps per evaluation)")
 
     free = np.ones(12, bool)
     free[9:] = False
-    prob = gy._Problem(rec.t, rec.gyro, found.bounds, gcal.gravity, "full", free, gcal.params.copy())
+    prob = _Problem(rec.t, rec.gyro, found.bounds, gcal.gravity, "full", free, gcal.params.copy())
     x0 = np.r_[np.zeros(6), np.full(3, cfg["gyro_scale0"])]
     fd_wall, fd_cpu, fd = best_of(lambda: least_squares(prob.residuals, x0, method="lm", x_scale="jac"),
                                   max(1, repeat // 2))

@@ -402,13 +402,14 @@ def fit(temp_c, samples, *, order: int = 3, t_ref_c: float | None = None, refere
             raise ValueError(f"the temperatures do not determine a polynomial of order {order} on axis {axis}: "
                              "record a wider temperature range or lower the order")
         coef, *_ = np.linalg.lstsq(D, target, rcond=None)
-        resid[:, i] = target - D @ coef
+        r_i = target - D @ coef
+        resid[:, i] = r_i
         powers = h ** np.arange(order + 1)
         bias[:, i] = coef[:order + 1] / powers
         if scale is not None:
             scale[:, i] = coef[order + 1:] / h ** np.arange(scale_order + 1)
         # Uncertainty in the scaled variable u, carried to ΔT by the same division by h^k.
-        std_u, cov_u = free_covariance(D.T @ D, resid[:, i], np.ones(D.shape[1], bool), len(y))
+        std_u, cov_u = free_covariance(D.T @ D, r_i, np.ones(D.shape[1], bool), len(y))
         back = 1.0 / np.r_[powers, [] if scale is None else h ** np.arange(scale_order + 1)]
         # Parameter j of this axis sits at row k of its block: index 3 k + i (then the scale block).
         idx = np.r_[3 * np.arange(order + 1) + i, [] if scale is None else nb + 3 * np.arange(scale_order + 1) + i]
