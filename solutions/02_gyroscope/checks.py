@@ -8,6 +8,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from mcsensors import gyroscope, noise
+from mcsensors.gyroscope.quaternions import _qmul
 from mcsensors.verdicts import check
 
 DEG = np.pi / 180
@@ -17,7 +18,10 @@ XSENS_SCALE0 = 1 / 6258.0   # the notebook's SCALE8, the datasheet sensitivity
 # the data sets the notebook draws with grading.seed(name, default)
 SEEDS = ("session3", "still")
 # what the answers must compute themselves: stubbed in the grading kernel's copy of the library
-FORBIDDEN = {"gyroscope": ("quaternion_rk4_step", "integrate", "gravity_drift", "calibrate", "calibrate_imu"),
+FORBIDDEN = {"gyroscope.quaternions": ("quaternion_rk4_step", "integrate"),
+             "gyroscope.calibration": ("calibrate",),
+             "gyroscope.pipeline": ("calibrate_imu",),
+             "gyroscope.drift": ("gravity_drift",),
              "noise": ("allan_deviation", "identify_noise")}
 
 
@@ -119,7 +123,7 @@ def _ref5(f, method):
     else:
         q = np.array([1.0, 0.0, 0.0, 0.0])
         for k in range(len(t) - 1):
-            q = q + 0.5 * (t[k + 1] - t[k]) * gyroscope._qmul(q, np.r_[0.0, w[k]])
+            q = q + 0.5 * (t[k + 1] - t[k]) * _qmul(q, np.r_[0.0, w[k]])
             q /= np.linalg.norm(q)
         R = Rotation.from_quat(q[[1, 2, 3, 0]])
     exact = Rotation.from_euler("z", 2.0 * t[-1]) * Rotation.from_euler("x", 3.0 * t[-1])
