@@ -8,7 +8,6 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from mcsensors import gyroscope, noise
-from mcsensors.gyroscope.quaternions import _qmul
 from mcsensors.verdicts import check
 
 DEG = np.pi / 180
@@ -123,7 +122,7 @@ def _ref5(f, method):
     else:
         q = np.array([1.0, 0.0, 0.0, 0.0])
         for k in range(len(t) - 1):
-            q = q + 0.5 * (t[k + 1] - t[k]) * _qmul(q, np.r_[0.0, w[k]])
+            q = q + 0.5 * (t[k + 1] - t[k]) * gyroscope.quaternions._qmul(q, np.r_[0.0, w[k]])
             q /= np.linalg.norm(q)
         R = Rotation.from_quat(q[[1, 2, 3, 0]])
     exact = Rotation.from_euler("z", 2.0 * t[-1]) * Rotation.from_euler("x", 3.0 * t[-1])
