@@ -8,20 +8,10 @@ angular rate ``ω_m`` (rad/s, body frame FRD) by
 
 A gyroscope cannot be calibrated by a norm: at rest it measures (almost) zero.
 The lecture's principle (Tedaldi, Pretto, Menegatti 2014) is that *integrating*
-the calibrated rate between two still poses must turn the gravity direction
-measured by the calibrated accelerometer in the first pose into the one
-measured in the second:
-
-.. math:: \Theta_g^* = \arg\min_{\Theta_g} \sum_{k}
-          \left\lVert \mathbf R_k(\Theta_g)^\mathsf T \mathbf u_{k-1} - \mathbf u_k \right\rVert^2 ,
-
-with ``u_k`` the unit gravity direction of static interval ``k`` and ``R_k``
-the rotation from the body at the end of the motion to the body at its start,
-obtained by integrating ``q̇ = ½ q ⊗ (0, ω)`` with Runge–Kutta on the sample
-grid (imu_tk's ``quatIntegrationStepRK4``: fourth order for a constant rate,
-second order when the rate varies, since the mid-step rate is the mean of two
-samples). Everything is vectorised over samples and interval pairs, with an
-exact Jacobian; memory grows linearly with the recording.
+the calibrated rate between two still poses (imu_tk's RK4 step on the sample grid)
+must turn the gravity direction measured by the calibrated accelerometer in the
+first pose into the one measured in the second; ``calibration.py`` states the cost
+and how it is minimised.
 
 Models of ``T_g`` (``Θ_g`` always ends with ``s_x s_y s_z b'_x b'_y b'_z``):
 
