@@ -51,7 +51,7 @@ from . import noise, validation
 from ._compat import keyword_only, renamed, warn_deprecated
 from .accelerometer import specific_force
 from .constants import G
-from .results import FitResult, free_covariance
+from .results import FitResult, ShortRepr, free_covariance
 from .validation import PLAUSIBLE_C, temperatures_c as _check_temp
 
 __all__ = [
@@ -497,7 +497,7 @@ class Heater:
 
 
 @dataclass
-class ThermalSession:
+class ThermalSession(ShortRepr):
     """A simulated IMU recording with its temperatures.
 
     ``t`` (s), ``temp_c`` the temperature the IMU's sensor reports (°C, with

@@ -402,3 +402,8 @@ def test_old_spellings_warn_and_still_work():
         assert th.to_px4(m) == th.to_px4(m, sensor="gyro")
     with pytest.warns(DeprecationWarning, match=r"from_px4\(params, 'gyro'\)"):
         th.from_px4(th.to_px4(m, sensor="gyro"), "gyro")
+
+
+def test_session_has_a_short_repr():
+    s = th.simulate_warmup(60.0, rng=np.random.default_rng(0))
+    assert len(repr(s)) <= MAX_REPR and repr(s).startswith("ThermalSession(t=<array (3000,)>")
