@@ -37,10 +37,23 @@ def test_accelerometer_names_are_today_s():
         assert ap["SCAL"] == [accelerometer._AP_SCL[i].format(ax=ax) for ax in "XYZ"]
 
 
-def test_compass_names_are_today_s():
+def _compass_calibration():
+    rng = np.random.default_rng(0)
+    raw = magnetometer.simulate_raw(magnetometer.field_directions(300, rng=rng), field=0.5,
+                                    hard_iron=[0.1, -0.05, 0.2], noise_std=1e-3, rng=rng)
+    return magnetometer.calibrate(raw, model="ellipsoid")
+
+
+def test_compass_exporters_use_the_tables():
+    cal = _compass_calibration()
     for i in range(3):
         ap = ardupilot_names("mag", i)
-        assert (ap["OFS"], ap["DIA"], ap["ODI"]) == tuple(magnetometer._ap_names(i))
+        assert list(magnetometer.to_ardupilot(cal, instance=i)) == ap["OFS"] + ap["DIA"] + ap["ODI"]
+    for i in range(4):
+        px4 = px4_names("mag", i)
+        assert list(magnetometer.to_px4(cal, instance=i)) == px4["OFF"] + px4["SCALE"] + px4["ODIAG"]
+    keys = set(magnetometer.to_px4(cal)) | set(magnetometer.to_ardupilot(cal)) | set(magnetometer.to_ardupilot(cal, instance=1))
+    assert {n for n in DOCUMENTED if n.startswith(("CAL_MAG", "COMPASS"))} <= keys
 
 
 def test_gyro_names():
