@@ -91,7 +91,8 @@ def run(name, raw, repeat, truth=None):
         z = np.abs(p - truth) / cal.std if truth is not None else None
         extra = f"  {z[:6].max():9.1f} {z[6:].max():5.1f}" if truth is not None else ""
         print(f"  {label:24s} {t:9.3f} {t_base / t:11.1f}x {s:10.6f} {rms:10.6f}{extra}")
-    print(f"  mcsensors: radius {cal.radius:.4g}, coverage {cal.coverage:.0%}, stages "
+    print(f"  mcsensors: radius {cal.radius:.4g}, coverage {cal.coverage:.0%}, "
+          f"{'converged' if cal.converged else 'NOT converged'}, {'passed' if cal.passed else 'NOT passed'}, stages "
           + ", ".join(f"{k} {v:.5f}" for k, v in cal.stages.items()))
 
 
@@ -107,7 +108,7 @@ def main():
     S = np.array([[1.12, 0.08, -0.04], [0.08, 0.9, 0.05], [-0.04, 0.05, 1.05]]) * 500.0
     o = np.array([6000.0, -250.0, 3500.0])
     raw = mag.simulate_raw(mag.field_directions(n, rng=rng), hard_iron=o, soft_iron=S, noise_std=5.0, rng=rng)
-    run("simulated (hard + tilted soft iron, noise 5 counts)", raw, 1, truth=mag.params_from_distortion(o, S))
+    run("simulated (hard + tilted soft iron, noise 5 counts)", raw, 1, truth=mag.params_from_distortion(o, soft_iron=S))
 
 
 if __name__ == "__main__":

@@ -18,7 +18,8 @@ SEEDS = ("raw", "soft", "flight")
 # what the answers must compute themselves: stubbed in the grading kernel's copy of the library (with the
 # private helpers only they use). Nothing of the notebook's set-up needs them: task 6 prints the ellipsoid at
 # the simulation's truth, and task 7 corrects with the vehicle's stored (ArduPilot) parameters.
-FORBIDDEN = {"magnetometer": ("calibrate", "h_c", "heading", "tilt_compensate", "check_quality")}
+FORBIDDEN = {"magnetometer.fit": ("calibrate", "check_quality"), "magnetometer.model": ("h_c",),
+             "magnetometer.heading": ("heading", "tilt_compensate")}
 
 
 def raw_data(c):

@@ -78,21 +78,6 @@ def _names(model):
     return param_names(validation.choice(model, MODELS, "model"))
 
 
-def _model_of(params, model):
-    """``(params, model)``: a calibration result's own, or the model inferred from ``len(params)``."""
-    if model is None and hasattr(params, "params") and isinstance(getattr(params, "model", None), str):
-        return params.params, params.model
-    if hasattr(params, "params"):
-        params = params.params
-    if model is None:
-        n = np.size(params)
-        if n not in _BY_SIZE:
-            raise ValueError(f"cannot tell the model from {n} parameters (4: 'sphere', 6: 'diagonal', "
-                             "9: 'lecture'): pass model=")
-        model = _BY_SIZE[n]
-    return params, model
-
-
 @keyword_only(2)
 def h_c(params, raw, *, model: str | None = None) -> np.ndarray:
     """The lecture's ``h_c(Θ_c, m'_m) = T_c K_c (m'_m + b'_c)``, for any of :data:`MODELS`.
@@ -114,7 +99,14 @@ def h_c(params, raw, *, model: str | None = None) -> np.ndarray:
     >>> h_c([0.5, 1.0, 2.0, -2.0, 0.0, 0.0], [4.0, 1.0, 0.5])          # 6 parameters: diagonal
     array([1., 1., 1.])
     """
-    params, model = _model_of(params, model)
+    if hasattr(params, "params"):                      # a calibration result knows its model
+        params, model = params.params, params.model if model is None else model
+    if model is None:
+        n = np.size(params)
+        if n not in _BY_SIZE:
+            raise ValueError(f"cannot tell the model from {n} parameters (4: 'sphere', 6: 'diagonal', "
+                             "9: 'lecture'): pass model=")
+        model = _BY_SIZE[n]
     A, b = _matrices(params, model)
     x = np.asarray(raw, dtype=float)
     single = x.ndim == 1
