@@ -45,7 +45,11 @@ from scipy.optimize import least_squares
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "lib"))
 
-from mcsensors import _rinex, datasets, gnss  # noqa: E402
+from mcsensors import datasets, gnss  # noqa: E402
+from mcsensors.gnss import _rinex  # noqa: E402
+from mcsensors.gnss.ephemeris import _kepler, _select_ephemeris  # noqa: E402
+from mcsensors.gnss.fix import _gn_single  # noqa: E402
+from mcsensors.gnss.measurement import _geometric_range  # noqa: E402
 
 
 def best_rate(fn, n_items, repeat=5, min_time=0.3):
@@ -81,13 +85,13 @@ def per_epoch_loop(obs, nav, mask_deg=15.0):
         ok = np.isfinite(rho_all[m])
         prn, rho = obs.prns[ok], rho_all[m, ok]
         t_tx = t_rx - rho / gnss.C
-        k = gnss._select_ephemeris(nav, prn, t_rx)
+        k = _select_ephemeris(nav, prn, t_rx)
         good = k >= 0
         k, t_tx, rho = k[good], t_tx[good], rho[good]
-        _, dts = gnss._kepler(nav, k, t_tx, tgd=True)
-        pos, dts = gnss._kepler(nav, k, t_tx - dts, tgd=True)
+        _, dts = _kepler(nav, k, t_tx, tgd=True)
+        pos, dts = _kepler(nav, k, t_tx - dts, tgd=True)
         pr = rho + gnss.C * dts
-        x, *_ = gnss._gn_single(pos, pr, np.ones(len(pr)), np.zeros(4), sagnac=True, fixed=False,
+        x, *_ = _gn_single(pos, pr, np.ones(len(pr)), np.zeros(4), sagnac=True, fixed=False,
                                 max_iter=20, tol=1e-3)
         rot = gnss.sagnac_rotation(pos, np.linalg.norm(pos - x[:3], axis=1) / gnss.C)
         az, el = gnss.azimuth_elevation(x[:3], rot)
@@ -100,7 +104,7 @@ def per_epoch_loop(obs, nav, mask_deg=15.0):
             iono = gnss.klobuchar(nav.alpha, nav.beta, lat, lon, az, el, t_rx)
             tropo = gnss.saastamoinen(lat, h, el)
             w = 1.0 / (1.0 / gnss.elevation_weights(el) + (0.5 * iono) ** 2)
-            x_new, *_ = gnss._gn_single(pos, pr - iono - tropo, w, x, sagnac=True, fixed=False, max_iter=1,
+            x_new, *_ = _gn_single(pos, pr - iono - tropo, w, x, sagnac=True, fixed=False, max_iter=1,
                                         tol=0.0)
             step = np.linalg.norm(x_new - x)
             x = x_new
@@ -114,7 +118,7 @@ def per_epoch_loop(obs, nav, mask_deg=15.0):
 
 def lm_fix(sats, rho, x0):
     def f(x):
-        r, _ = gnss._geometric_range(sats, x[:3], sagnac=True, iters=2)
+        r, _ = _geometric_range(sats, x[:3], sagnac=True, iters=2)
         return rho - r - x[3]
 
     def jac(x):

@@ -167,7 +167,7 @@ class RtklibSolution:
 
 def _read_rtklib_pos(p: Path, reference_position) -> RtklibSolution:
     """An RTKLIB ``.pos`` file in ``xyz`` format with GPST time stamps."""
-    from ._rinex import _seconds_ns, gps_week_tow
+    from .gnss._rinex import _seconds_ns, gps_week_tow
 
     times, rows = [], []
     for line in p.read_text().splitlines():

@@ -11,6 +11,9 @@ import pytest
 from scipy.optimize import least_squares
 
 from mcsensors import datasets, gnss
+from mcsensors.gnss import ephemeris
+from mcsensors.gnss.ephemeris import _kepler, _lagrange, _select_ephemeris
+from mcsensors.gnss.measurement import _geometric_range
 
 from .tlse_fixtures import nav3, obs3  # noqa: F401 (fixtures)
 
@@ -147,7 +150,7 @@ def test_solve_position_matches_scipy_least_squares():
     w = rng.uniform(0.2, 2.0, 9)
 
     def res(x):
-        r, _ = gnss._geometric_range(sats, x[:3], sagnac=True, iters=3)
+        r, _ = _geometric_range(sats, x[:3], sagnac=True, iters=3)
         return np.sqrt(w) * (rho - r - x[3])
 
     ref = least_squares(res, np.r_[rx + 1e3, 0.0], method="lm", xtol=1e-14, ftol=1e-14).x
@@ -424,7 +427,7 @@ def test_orbit_radius_and_speed(nav):
     ok = np.isfinite(p0[:, 0])
     assert ok.sum() >= 12               # satellites with an ephemeris within 2 h of 00:30
     r = np.linalg.norm(p0[ok], axis=1)
-    k = gnss._select_ephemeris(nav, prn[ok], t)
+    k = _select_ephemeris(nav, prn[ok], t)
     a, e = nav.sqrt_a[k] ** 2, nav.e[k]
     assert np.all((r > a * (1 - e) - 1e3) & (r < a * (1 + e) + 1e3))     # Kepler, plus harmonic terms
     # inertial speed (ECEF velocity plus the Earth's rotation) follows vis-viva, about 3.87 km/s
@@ -441,8 +444,8 @@ def test_consecutive_ephemerides_agree(nav):
             if nav.toe[j] - nav.toe[i] != 7200.0:
                 continue
             t = 0.5 * (nav.toe[i] + nav.toe[j])
-            a, ca = gnss._kepler(nav, np.array([i]), np.array([t]), tgd=True)
-            b, cb = gnss._kepler(nav, np.array([j]), np.array([t]), tgd=True)
+            a, ca = _kepler(nav, np.array([i]), np.array([t]), tgd=True)
+            b, cb = _kepler(nav, np.array([j]), np.array([t]), tgd=True)
             assert np.linalg.norm(a - b) < 5.0, (p, nav.toe[i])
             assert abs(ca - cb)[0] * gnss.C < 3.0
             n_pairs += 1
@@ -686,7 +689,7 @@ def sp3():
 
 
 def _nav3_text():
-    from mcsensors._rinex import read_text
+    from mcsensors.gnss._rinex import read_text
 
     return read_text(TL.nav)
 
@@ -883,12 +886,12 @@ def test_bds_geo_rotation_keeps_c05_over_the_equator_and_fits_the_pseudoranges(o
     assert np.all(np.abs(np.degrees(llh[:, 0])) < 3.0)
     assert np.ptp(np.linalg.norm(p, axis=1)) < 20e3                       # a geosynchronous orbit
     # the same ephemeris taken as an ordinary (MEO/IGSO) orbit is thousands of km away
-    geo = gnss.is_bds_geo
+    geo = ephemeris.is_bds_geo           # (patched where satellite_position_clock looks it up)
     try:
-        gnss.is_bds_geo = lambda s: np.zeros(np.shape(np.asarray(s)), bool)
+        ephemeris.is_bds_geo = lambda s: np.zeros(np.shape(np.asarray(s)), bool)
         q, _ = gnss.satellite_position_clock(nav3, ["C05"] * len(t), t)
     finally:
-        gnss.is_bds_geo = geo
+        ephemeris.is_bds_geo = geo
     assert np.min(np.linalg.norm(p - q, axis=1)) > 1e6
     # and at the station, C05's measured range agrees with the GEO position to metres
     sol = gnss.single_point_positions(obs3, nav3, systems="GC", weights="ura")
@@ -985,7 +988,7 @@ def test_sp3_lagrange_interpolation_is_exact_enough(sp3):
     # drop every other epoch and interpolate it back: centimetres at 30 min (the file's 15 min: better)
     # (half the file's rate, away from the ends where the 11 points are one-sided)
     x, y = sp3.tow[::2], sp3.positions[::2, 0]
-    back = gnss._lagrange(x, y, sp3.tow[11:80:2])
+    back = _lagrange(x, y, sp3.tow[11:80:2])
     assert np.nanmax(np.linalg.norm(back - sp3.positions[11:80:2, 0], axis=1)) < 0.1
 
 

@@ -12,7 +12,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mcsensors import _rinex, datasets, gnss
+from mcsensors import datasets, gnss
+from mcsensors.gnss import _rinex
+from mcsensors.gnss.__main__ import _main
 
 from .tlse_fixtures import nav3, obs3  # noqa: F401 (fixtures)
 
@@ -124,19 +126,19 @@ def _read_output(p: Path):
 
 def test_command_line_writes_the_fixes(tmp_path, obs3, nav3, capsys):
     out = tmp_path / "tlse.pos"
-    assert gnss._main(["spp", str(TL.obs), str(TL.nav), "--systems", "GEC", "--weights", "ura", "-o", str(out)]) == 0
+    assert _main(["spp", str(TL.obs), str(TL.nav), "--systems", "GEC", "--weights", "ura", "-o", str(out)]) == 0
     xyz, ns = _read_output(out)
     sol = gnss.single_point_positions(obs3, nav3, systems="GEC", weights="ura")
     assert xyz.shape == (120, 3) and np.abs(xyz - sol.positions).max() <= 5e-5
     assert np.array_equal(ns, sol.n_sats)
     first = out.read_text().splitlines()[2]
     assert first.startswith("2022/01/01 00:00:00.000 ")
-    assert gnss._main(["spp", str(TL.obs), str(TL.nav), "--systems", "GR"]) == 2
+    assert _main(["spp", str(TL.obs), str(TL.nav), "--systems", "GR"]) == 2
     assert "not supported" in capsys.readouterr().err
 
 
 def test_python_m_runs_as_a_program(tmp_path):
-    lib = str(Path(gnss.__file__).resolve().parents[1])
+    lib = str(Path(gnss.__file__).resolve().parents[2])
     env = dict(os.environ, PYTHONPATH=lib + os.pathsep + os.environ.get("PYTHONPATH", ""))
     r = subprocess.run([sys.executable, "-m", "mcsensors.gnss", "spp", str(DS.obs["0759"]), str(DS.nav["0759"])],
                        capture_output=True, text=True, env=env, check=True)
@@ -174,15 +176,15 @@ def test_number_conversion_is_that_of_float():
     (["spp", "missing.rnx", "b"], "does not exist"),
 ])
 def test_command_line_refuses_bad_arguments(argv, message, capsys):
-    assert gnss._main(argv) == 2
+    assert _main(argv) == 2
     assert message in capsys.readouterr().err
 
 
 def test_command_line_options_reach_the_fix(tmp_path, capsys):
-    assert gnss._main(["--help"]) == 0 and "usage: python -m mcsensors.gnss spp" in capsys.readouterr().out
+    assert _main(["--help"]) == 0 and "usage: python -m mcsensors.gnss spp" in capsys.readouterr().out
     out = tmp_path / "x.pos"
     args = ["spp", str(DS.obs["0759"]), str(DS.nav["0759"]), "--mask=10", "--weights", "none", "--no-tropo"]
-    assert gnss._main(args + ["--output", str(out)]) == 0
+    assert _main(args + ["--output", str(out)]) == 0
     xyz, ns = _read_output(out)
     sol = gnss.single_point_positions(DS.obs["0759"], DS.nav["0759"], elevation_mask_deg=10, weights=None,
                                       tropo=False)
