@@ -151,7 +151,7 @@ def main():
     rng = np.random.default_rng(0)
     rx = gnss.geodetic_to_ecef([0.61, 2.44, 70.0])
     sats = gnss.random_constellation(rx, 8, rng=rng)
-    rho = gnss.pseudorange(sats, rx, 1234.0) + rng.normal(0, 3.0, 8)
+    rho = gnss.pseudorange(sats, rx, clock_bias=1234.0) + rng.normal(0, 3.0, 8)
     sp = best_rate(lambda: gnss.solve_position(sats, rho), 1)
     lm = best_rate(lambda: lm_fix(sats, rho, np.zeros(4)), 1)
     rows.append(("solve_position, 8 satellites", "calls/s", sp, lm, "scipy least_squares (LM)"))
@@ -222,7 +222,7 @@ def multi_gnss(repeat=7):
     t0 = time.perf_counter()
     span = obs.datetimes[[0, -1]] + np.array([-2, 2]).astype("timedelta64[h]") + np.array([-1, 1]).astype(
         "timedelta64[m]")
-    gnss.read_rinex_nav(tl.nav, systems="GEC", window=tuple(span))
+    gnss.read_rinex_nav(tl.nav, systems="GEC", span=tuple(span))
     t_nav_w = time.perf_counter() - t0
     solved = best_rate(lambda: gnss.single_point_positions(obs, nav, systems="GEC", weights="ura"), M)
     whole = best_rate(lambda: gnss.single_point_positions(tl.obs, tl.nav, systems="GEC", weights="ura"), M,

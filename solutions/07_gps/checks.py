@@ -53,7 +53,7 @@ def t1(c):
         rx = _receiver(r)
         sv = gnss.random_constellation(rx, int(r.integers(4, 11)), rng=r, elevation_mask_deg=10.0)
         bb = r.uniform(-3e5, 3e5)
-        rh = gnss.pseudorange(sv, rx, bb, sagnac=False) + r.normal(0, 2.0, len(sv))
+        rh = gnss.pseudorange(sv, rx, clock_bias=bb, sagnac=False) + r.normal(0, 2.0, len(sv))
         x0 = None if k % 2 else rx + r.normal(0, 1e4, 3)
         got = c.call("solve_fix", sv, rh, x0=x0)
         if c.judging:
@@ -103,7 +103,7 @@ def t4(c):
     for _ in range(5):
         rx = _receiver(r, 100.0)
         sv = gnss.random_constellation(rx, int(r.integers(5, 11)), rng=r, elevation_mask_deg=10.0)
-        rh = gnss.pseudorange(sv, rx, r.uniform(-3000, 3000), sagnac=False) + r.normal(0, 2.0, len(sv))
+        rh = gnss.pseudorange(sv, rx, clock_bias=r.uniform(-3000, 3000), sagnac=False) + r.normal(0, 2.0, len(sv))
         got = c.call("fix_without_clock", sv, rh)
         if c.judging:
             want = gnss.solve_position(sv, rh, clock_bias=0.0, sagnac=False, warn_gdop=np.inf).position

@@ -4,6 +4,7 @@ single-point positioning and DGPS on the real GEONET data, and the measurement m
 from __future__ import annotations
 
 import dataclasses
+import re
 import warnings
 
 import numpy as np
@@ -119,7 +120,7 @@ def test_pseudorange_model_terms():
     sats = gnss.random_constellation(rx, 6, rng=rng)
     r = gnss.pseudorange(sats, rx, sagnac=False)
     assert np.allclose(r, np.linalg.norm(sats - rx, axis=1))
-    full = gnss.pseudorange(sats, rx, 100.0, sat_clock=1e-6, iono=np.arange(6.0), tropo=2.0, sagnac=False)
+    full = gnss.pseudorange(sats, rx, clock_bias=100.0, sat_clock=1e-6, iono=np.arange(6.0), tropo=2.0, sagnac=False)
     assert np.allclose(full - r, 100.0 - gnss.C * 1e-6 + np.arange(6.0) + 2.0)
     # the Earth-rotation correction is tens of metres at most
     ds = gnss.pseudorange(sats, rx) - r
@@ -135,7 +136,7 @@ def test_solve_position_recovers_truth(seed):
     b = rng.uniform(-3e5, 3e5)          # up to a millisecond of receiver clock
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", gnss.PoorGeometryWarning)
-        fix = gnss.solve_position(sats, gnss.pseudorange(sats, rx, b))
+        fix = gnss.solve_position(sats, gnss.pseudorange(sats, rx, clock_bias=b))
     assert np.allclose(fix.position, rx, atol=1e-3)
     assert np.isclose(fix.clock_bias, b, atol=1e-3)
     assert fix.position.shape == (3,) and fix.residuals.shape == (n,) and fix.iterations >= 3
@@ -146,7 +147,7 @@ def test_solve_position_matches_scipy_least_squares():
     rng = np.random.default_rng(3)
     rx = _rx(rng)
     sats = gnss.random_constellation(rx, 9, rng=rng)
-    rho = gnss.pseudorange(sats, rx, 2500.0) + rng.normal(0, 3.0, 9)
+    rho = gnss.pseudorange(sats, rx, clock_bias=2500.0) + rng.normal(0, 3.0, 9)
     w = rng.uniform(0.2, 2.0, 9)
 
     def res(x):
@@ -165,11 +166,11 @@ def test_sagnac_is_tens_of_metres():
     rng = np.random.default_rng(4)
     rx = _rx(rng)
     sats = gnss.random_constellation(rx, 8, rng=rng)
-    rho = gnss.pseudorange(sats, rx, 0.0)
+    rho = gnss.pseudorange(sats, rx, clock_bias=0.0)
     assert np.linalg.norm(gnss.solve_position(sats, rho).position - rx) < 1e-3
     err = np.linalg.norm(gnss.solve_position(sats, rho, sagnac=False).position - rx)
     assert 5.0 < err < 100.0
-    rho0 = gnss.pseudorange(sats, rx, 0.0, sagnac=False)
+    rho0 = gnss.pseudorange(sats, rx, clock_bias=0.0, sagnac=False)
     assert np.linalg.norm(gnss.solve_position(sats, rho0, sagnac=False).position - rx) < 1e-3
 
 
@@ -178,14 +179,14 @@ def test_fixed_clock_shows_what_an_unestimated_bias_does():
     rx = _rx(rng)
     sats = gnss.random_constellation(rx, 8, rng=rng)
     b = 300.0                            # 1 µs
-    rho = gnss.pseudorange(sats, rx, b)
+    rho = gnss.pseudorange(sats, rx, clock_bias=b)
     exact = gnss.solve_position(sats, rho, clock_bias=b)
     assert np.allclose(exact.position, rx, atol=1e-3) and exact.clock_bias == b
     wrong = gnss.solve_position(sats, rho, clock_bias=0.0)
     enu = gnss.ecef_to_enu(wrong.position, rx)
     assert np.linalg.norm(enu) > b / 2          # the bias goes into the position...
     assert abs(enu[2]) > np.hypot(enu[0], enu[1])   # ...mostly into the height: satellites are all above
-    assert not wrong.chi2_ok
+    assert not wrong.checks["chi2"]
     # three satellites are enough when the clock is known
     assert np.allclose(gnss.solve_position(sats[:3], rho[:3], x0=rx + 100, clock_bias=b).position, rx, atol=1e-3)
 
@@ -209,7 +210,7 @@ def test_dop_falls_with_more_satellites_and_matches_the_fix():
         mean.append(np.median(g))
     assert mean[0] > mean[1] > mean[2]
     sats = gnss.random_constellation(rx, 7, rng=rng)
-    fix = gnss.solve_position(sats, gnss.pseudorange(sats, rx, 10.0))
+    fix = gnss.solve_position(sats, gnss.pseudorange(sats, rx, clock_bias=10.0))
     d = gnss.dop(gnss.sagnac_rotation(sats, np.linalg.norm(sats - rx, axis=1) / gnss.C), rx)
     assert np.allclose(fix.dop.as_array(), d.as_array(), rtol=1e-6)
 
@@ -219,16 +220,16 @@ def test_chi2_test_and_raim_exclude_one_faulty_satellite():
         rng = np.random.default_rng(200 + seed)
         rx = _rx(rng)
         sats = gnss.random_constellation(rx, 9, rng=rng, elevation_mask_deg=15)
-        rho = gnss.pseudorange(sats, rx, 50.0) + rng.normal(0, 1.0, 9)
+        rho = gnss.pseudorange(sats, rx, clock_bias=50.0) + rng.normal(0, 1.0, 9)
         ok = gnss.solve_position(sats, rho, sigma=1.0, raim=True)
-        assert ok.chi2_ok and ok.excluded == [] and ok.chi2_threshold > 0
+        assert ok.checks["chi2"] and ok.excluded == [] and ok.chi2_threshold > 0
         bad = rho.copy()
         k = int(rng.integers(9))
         bad[k] += 80.0
         plain = gnss.solve_position(sats, bad, sigma=1.0)
-        assert not plain.chi2_ok
+        assert not plain.checks["chi2"]
         fixed = gnss.solve_position(sats, bad, sigma=1.0, raim=True)
-        assert fixed.excluded == [k] and fixed.chi2_ok and not fixed.used[k] and np.isnan(fixed.residuals[k])
+        assert fixed.excluded == [k] and fixed.checks["chi2"] and not fixed.used[k] and np.isnan(fixed.residuals[k])
         assert np.linalg.norm(fixed.position - rx) < np.linalg.norm(plain.position - rx)
 
 
@@ -239,9 +240,9 @@ def test_raim_needs_redundancy():
     rho = gnss.pseudorange(sats, rx) + np.r_[100.0, 0, 0, 0, 0]
     with pytest.warns(RuntimeWarning, match="too few"):
         fix = gnss.solve_position(sats, rho, sigma=1.0, raim=True)
-    assert fix.excluded == [] and not fix.chi2_ok
+    assert fix.excluded == [] and not fix.checks["chi2"]
     four = gnss.solve_position(sats[:4], rho[:4])
-    assert four.chi2_ok and np.isnan(four.chi2_threshold)   # no redundancy, nothing to test
+    assert four.checks["chi2"] and np.isnan(four.chi2_threshold)   # no redundancy, nothing to test
 
 
 def test_elevation_weights():
@@ -251,7 +252,7 @@ def test_elevation_weights():
     rng = np.random.default_rng(8)
     rx = _rx(rng)
     sats = gnss.random_constellation(rx, 8, rng=rng)
-    fix = gnss.solve_position(sats, gnss.pseudorange(sats, rx, 7.0), weights="elevation")
+    fix = gnss.solve_position(sats, gnss.pseudorange(sats, rx, clock_bias=7.0), weights="elevation")
     assert np.allclose(fix.position, rx, atol=1e-3)
 
 
@@ -272,7 +273,7 @@ def test_coplanar_geometry_is_refused_with_its_dop():
     # five satellites at one elevation: their directions lie on a cone, position and clock trade off
     sats = gnss.satellites_from_sky(rx, np.radians([0, 70, 150, 220, 300]), np.radians([35.0] * 5))
     with pytest.raises(ValueError, match="GDOP inf"):
-        gnss.solve_position(sats, gnss.pseudorange(sats, rx, 10.0))
+        gnss.solve_position(sats, gnss.pseudorange(sats, rx, clock_bias=10.0))
     assert np.isinf(gnss.dop(sats, rx).gdop)
 
 
@@ -280,7 +281,7 @@ def test_near_degenerate_geometry_warns():
     rx = gnss.geodetic_to_ecef([0.6, 2.4, 0.0])
     sats = gnss.satellites_from_sky(rx, np.radians([0, 90, 180, 270]), np.radians([30, 30.5, 30, 31]))
     with pytest.warns(gnss.PoorGeometryWarning, match="GDOP"):
-        fix = gnss.solve_position(sats, gnss.pseudorange(sats, rx, 10.0))
+        fix = gnss.solve_position(sats, gnss.pseudorange(sats, rx, clock_bias=10.0))
     assert fix.dop.gdop > 20
 
 
@@ -589,20 +590,20 @@ def test_measurement_model_rates_and_noise():
     t = np.linspace(0, 600, 60001)
     p = np.c_[np.sin(t / 50), np.cos(t / 50), -10 - t / 100]
     for name, g in gnss.GRADES.items():
-        m = gnss.measure(t, p, name, rng=np.random.default_rng(1))
+        m = gnss.measure(t, p, grade=name, rng=np.random.default_rng(1))
         assert np.allclose(np.diff(m.t), 1 / g.rate_hz)
         assert np.allclose(m.p_gps - m.p_true - m.bias, m.p_gps - m.p_true - m.bias)  # shapes agree
         n = m.p_gps - m.p_true - m.bias
         assert np.allclose(n.std(axis=0), g.noise_std, rtol=0.15)
-    rtk = gnss.measure(t, p, "RTK", rng=np.random.default_rng(2))
-    ca = gnss.measure(t, p, "C/A", rng=np.random.default_rng(2))
+    rtk = gnss.measure(t, p, grade="RTK", rng=np.random.default_rng(2))
+    ca = gnss.measure(t, p, grade="C/A", rng=np.random.default_rng(2))
     assert np.abs(rtk.p_gps - rtk.p_true).mean() < 0.05 * np.abs(ca.p_gps - ca.p_true).mean()
 
 
 def test_measurement_bias_is_a_random_walk():
     t = np.linspace(0, 100, 101)
     p = np.zeros((101, 3))
-    ends = np.array([gnss.measure(t, p, "DGPS", rng=np.random.default_rng(s), bias0=np.zeros(3)).bias[-1]
+    ends = np.array([gnss.measure(t, p, grade="DGPS", rng=np.random.default_rng(s), bias0=np.zeros(3)).bias[-1]
                      for s in range(400)])
     g = gnss.GRADES["DGPS"]
     # variance of a random walk after 100 s: density² · 100 s
@@ -612,7 +613,7 @@ def test_measurement_bias_is_a_random_walk():
 def test_measurement_errors():
     t = np.linspace(0, 10, 11)
     with pytest.raises(ValueError, match="grade"):
-        gnss.measure(t, np.zeros((11, 3)), "L5", rng=np.random.default_rng(0))
+        gnss.measure(t, np.zeros((11, 3)), grade="L5", rng=np.random.default_rng(0))
     with pytest.raises(ValueError, match="shape"):
         gnss.measure(t, np.zeros((10, 3)), rng=np.random.default_rng(0))
     with pytest.raises(ValueError, match="rng"):
@@ -970,7 +971,7 @@ def test_gps_broadcast_orbits_against_igs_finals(nav3, sp3):
     # At the SP3 epochs themselves (no interpolation): broadcast GPS positions within a few metres
     # of the IGS final orbit (the antenna phase centre is ~1 m below the centre of mass).
     m = slice(0, 5)
-    err = gnss.broadcast_orbit_errors(nav3, sp3, sp3.tow[m])
+    err = gnss.broadcast_orbit_errors(nav3, sp3, times=sp3.tow[m])
     assert err.orbit_3d.shape == (5, 32)
     assert np.nanmax(err.orbit_3d) < 4.0 and 1.0 < np.sqrt(np.nanmean(err.orbit_3d ** 2)) < 2.5
     assert -1.6 < np.nanmean(err.radial) < -0.6                          # phase centre below centre of mass
@@ -979,7 +980,7 @@ def test_gps_broadcast_orbits_against_igs_finals(nav3, sp3):
     j = list(err.sats).index("G08")
     assert np.all(err.sisre[:4, j] > 2.0) and err.sisre[4, j] < 1.5
     # interpolated over the hour, every 30 s, the figures barely change
-    err30 = gnss.broadcast_orbit_errors(nav3, sp3, 518400.0 + np.arange(0.0, 3600.0, 30.0))
+    err30 = gnss.broadcast_orbit_errors(nav3, sp3, times=518400.0 + np.arange(0.0, 3600.0, 30.0))
     assert abs(np.sqrt(np.nanmean(err30.orbit_3d ** 2)) - np.sqrt(np.nanmean(err.orbit_3d ** 2))) < 0.3
     assert "G08" in err30.table() and err30.table().splitlines()[-1].startswith("all")
 
@@ -1029,7 +1030,7 @@ def test_isb_is_recovered_and_one_clock_would_not_do(obs3, nav3):
     sats = gnss.random_constellation(truth, 12, rng=rng)
     sy = np.array(list("GGGGCCCCEEEE"))
     bias = {"G": 0.0, "C": 23.0, "E": -7.5}
-    rho = gnss.pseudorange(sats, truth, 1500.0) + np.array([bias[c] for c in sy])
+    rho = gnss.pseudorange(sats, truth, clock_bias=1500.0) + np.array([bias[c] for c in sy])
     fix = gnss.solve_position(sats, rho, systems=sy)
     assert fix.isb == pytest.approx({"C": 23.0, "E": -7.5}, abs=1e-6)
     assert np.allclose(fix.position, truth, atol=1e-5) and fix.covariance.shape == (6, 6)
@@ -1132,18 +1133,18 @@ def test_solve_position_raim_across_systems():
     truth = gnss.geodetic_to_ecef([np.radians(39.9), np.radians(116.4), 60.0])
     sats = gnss.random_constellation(truth, 12, rng=rng)
     sy = np.array(list("GGGGCCCCEEEE"))
-    rho = gnss.pseudorange(sats, truth, 800.0) + np.where(sy == "C", 20.0, 0.0) + rng.normal(0.0, 0.5, 12)
+    rho = gnss.pseudorange(sats, truth, clock_bias=800.0) + np.where(sy == "C", 20.0, 0.0) + rng.normal(0.0, 0.5, 12)
     rho[6] += 60.0                                             # a faulty BeiDou satellite
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         plain = gnss.solve_position(sats, rho, systems=sy, sigma=1.0)
         fix = gnss.solve_position(sats, rho, systems=sy, sigma=1.0, raim=True)
-    assert not plain.chi2_ok and fix.chi2_ok and fix.excluded == [6]
+    assert not plain.checks["chi2"] and fix.checks["chi2"] and fix.excluded == [6]
     assert np.linalg.norm(fix.position - truth) < 3.0 < np.linalg.norm(plain.position - truth)
     assert fix.isb["C"] == pytest.approx(20.0, abs=3.0)
     # a system with a single satellite: its range error is absorbed by that system's bias
     sy1 = np.array(list("GGGGGGGGGGGC"))
-    rho1 = gnss.pseudorange(sats, truth, 800.0) + rng.normal(0.0, 0.5, 12)
+    rho1 = gnss.pseudorange(sats, truth, clock_bias=800.0) + rng.normal(0.0, 0.5, 12)
     rho1[11] += 80.0
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -1186,3 +1187,126 @@ def test_loading_a_file_that_is_not_a_solution_says_so(tmp_path):
     sol = dataclasses.replace(TL.fixes["G"], prns=np.array([object()] * len(TL.fixes["G"].prns)))
     with pytest.raises(ValueError, match="pickles"):
         sol.save(tmp_path / "bad.npz")
+
+
+# -- issue 20: the shared result shape, convergence per epoch, and the old spellings --------------------
+def _eight(seed=1, b=3000.0):
+    rng = np.random.default_rng(seed)
+    truth = gnss.geodetic_to_ecef([np.radians(35.0), np.radians(139.6), 50.0])
+    sats = gnss.random_constellation(truth, 8, rng=rng)
+    return truth, sats, gnss.pseudorange(sats, truth, clock_bias=b)
+
+
+def test_position_fix_is_a_fit_result_with_named_params_and_std_from_the_covariance():
+    from mcsensors.results import MAX_REPR, FitResult
+
+    truth, sats, rho = _eight()
+    sys_ = np.array(list("GGGGCCCC"))
+    fix = gnss.solve_position(sats, rho + np.where(sys_ == "C", 15.0, 0.0) + np.r_[1.0, -1.0, 0.5, 0, 0, 0, 0, -0.5],
+                              systems=sys_)
+    assert isinstance(fix, FitResult) and fix.converged and fix.passed and fix.message == ""
+    assert fix.names == ("x", "y", "z", "clock_bias", "isb_C")
+    assert np.array_equal(fix.params, np.r_[fix.position, fix.clock_bias, fix.isb["C"]])
+    assert np.array_equal(fix.std, np.sqrt(np.diag(fix.covariance)))
+    assert fix.rms == pytest.approx(np.sqrt(np.mean(fix.residuals ** 2)))
+    assert len(repr(fix)) <= MAX_REPR and repr(fix).startswith("PositionFix(5 params, rms=")
+    back = gnss.PositionFix.from_dict(fix.to_dict())
+    assert np.array_equal(back.position, fix.position) and back.clock_bias == fix.clock_bias
+    assert back.isb == fix.isb and back.checks == {"chi2": True} and np.array_equal(back.used, fix.used)
+    assert FitResult.from_dict(fix.to_dict()).names == fix.names
+
+
+def test_a_failed_chi2_test_is_a_check_with_a_message_and_chi2_ok_is_its_deprecated_spelling():
+    truth, sats, rho = _eight(b=50.0)
+    bad = rho + np.r_[0, 0, 80.0, 0, 0, 0, 0, 0]
+    fix = gnss.solve_position(sats, bad, sigma=1.0)
+    assert fix.checks == {"chi2": False} and not fix.passed and fix.converged
+    assert "chi-square" in fix.message and "raim=True" in fix.message
+    with pytest.warns(DeprecationWarning, match=r"mcsensors: PositionFix.chi2_ok is deprecated.*checks\['chi2'\]"):
+        assert fix.chi2_ok is False
+    excluded = gnss.solve_position(sats, bad, sigma=1.0, raim=True)
+    assert excluded.passed and excluded.excluded == [2] and np.isfinite(excluded.rms)   # the NaN residual is skipped
+
+
+@pytest.mark.parametrize("call, old", [
+    (lambda s, rx, rho: gnss.pseudorange(s, rx, 10.0), "pseudorange(sat_pos, receiver_pos, 10.0)"),
+    (lambda s, rx, rho: gnss.solve_position(s, rho, None, None), "solve_position(sat_pos, pseudoranges, None, None)"),
+    (lambda s, rx, rho: gnss.elevation_weights(0.5, 0.3), "elevation_weights(elevation, 0.3)"),
+    (lambda s, rx, rho: gnss.satellites_from_sky(rx, [0.0], [1.0], 2.6e7), "satellites_from_sky(receiver_pos"),
+    (lambda s, rx, rho: gnss.saastamoinen(0.6, 100.0, 0.5, 0.5), "saastamoinen(lat, height, elevation, 0.5)"),
+    (lambda s, rx, rho: gnss.measure(np.arange(3.0), np.zeros((3, 3)), "RTK", rng=np.random.default_rng(0)),
+     "measure(t, p, 'RTK')"),
+])
+def test_options_given_by_position_still_work_with_a_warning(call, old):
+    truth, sats, rho = _eight()
+    with pytest.warns(DeprecationWarning, match=r"mcsensors: " + re.escape(old)):
+        call(sats, truth, rho)
+
+
+def test_positional_options_give_the_same_results_as_keywords():
+    truth, sats, rho = _eight()
+    with pytest.warns(DeprecationWarning):
+        old = gnss.pseudorange(sats, truth, 10.0)
+    assert np.array_equal(old, gnss.pseudorange(sats, truth, clock_bias=10.0))
+    with pytest.warns(DeprecationWarning):
+        old = gnss.solve_position(sats, rho, truth, None)
+    assert np.array_equal(old.position, gnss.solve_position(sats, rho, x0=truth).position)
+
+
+def test_broadcast_orbit_errors_times_by_position_warns(sp3, nav3):
+    t = 518400.0 + np.arange(0, 600.0, 300.0)
+    with pytest.warns(DeprecationWarning, match=r"use broadcast_orbit_errors\(nav, sp3, times="):
+        old = gnss.broadcast_orbit_errors(nav3, sp3, t)
+    assert np.array_equal(old.sisre, gnss.broadcast_orbit_errors(nav3, sp3, times=t).sisre, equal_nan=True)
+
+
+def test_solutions_have_a_short_repr_and_a_convergence_flag_per_epoch(obs3, nav3):
+    from mcsensors.results import MAX_REPR
+
+    sol = gnss.single_point_positions(obs3, nav3, systems="GC")
+    assert len(repr(sol)) <= MAX_REPR and repr(sol).startswith("PositionSolutions(station='TLSE'")
+    assert sol.converged.dtype == bool and sol.converged.shape == sol.times.shape
+    assert np.array_equal(sol.converged, np.isfinite(sol.positions).all(axis=1)) and sol.converged.all()
+
+
+def test_an_epoch_that_does_not_converge_has_no_fix_and_one_warning_counts_them(obs3, nav3):
+    from mcsensors.gnss.spp import _solve_epochs
+    from mcsensors.optimize import ConvergenceWarning
+
+    ep = gnss.prepare_epochs(obs3, nav3, systems="G")
+
+    def corr(llh, az, el, mask):
+        return gnss.saastamoinen(llh[:, :1], llh[:, 2:3], el), None
+
+    kw = dict(elevation_mask_deg=15.0, weights="elevation", systems="G")
+    pos, *_, ex = _solve_epochs(ep, corr, **kw)
+    assert ex["converged"].all()
+    with pytest.warns(ConvergenceWarning) as w:
+        short = _solve_epochs(ep, corr, max_iter=2, **kw)   # two steps are not enough from the first stage
+    assert len(w) == 1
+    failed = ~short[-1]["converged"]
+    assert failed.any() and f"{failed.sum()} of {len(ep.tow)} epochs did not converge" in str(w[0].message)
+    assert np.isnan(short[0][failed]).all() and np.isnan(short[1][failed]).all() and not short[3][failed].any()
+
+
+def test_stored_solutions_without_a_convergence_array_still_load(tmp_path):
+    sol = TL.fixes["GC"]                       # saved before PositionSolutions.converged existed
+    assert sol.converged.all() == bool(np.isfinite(sol.positions).all())
+    again = gnss.load_solutions(sol.save(tmp_path / "gc.npz"))
+    assert np.array_equal(again.converged, sol.converged)
+    with np.load(tmp_path / "gc.npz") as z:
+        assert "converged" in z.files
+
+
+def test_read_rinex_nav_window_is_the_deprecated_spelling_of_span():
+    span = ("2021-12-31T22:00", "2022-01-01T03:00")
+    with pytest.warns(DeprecationWarning, match=r"mcsensors: read_rinex_nav\(window=\) is deprecated.*span="):
+        old = gnss.read_rinex_nav(TL.nav, systems="GC", window=span)
+    assert np.array_equal(old.toe, gnss.read_rinex_nav(TL.nav, systems="GC", span=span).toe)
+
+
+def test_the_package_exports_what_the_module_did():
+    import mcsensors.gnss.fix as fix
+
+    assert gnss.solve_position is fix.solve_position and gnss.BDT_MINUS_GPST == -14.0   # BDT = GPST − 14 s
+    assert all(hasattr(gnss, n) for n in gnss.__all__)

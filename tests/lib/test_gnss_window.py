@@ -1,4 +1,4 @@
-"""Reading only the navigation records a fix can use (``read_rinex_nav(systems=, window=)``) and the
+"""Reading only the navigation records a fix can use (``read_rinex_nav(systems=, span=)``) and the
 whole-process entry point ``python -m mcsensors.gnss spp`` (what ``benchmarks/bench_gnss.py`` times
 against RTKLIB's rnx2rtkp)."""
 
@@ -39,14 +39,14 @@ def _assert_same_records(part, full, keep):
 
 
 def test_window_and_systems_keep_exactly_those_records_of_a_full_read(nav3):
-    part = gnss.read_rinex_nav(TL.nav, systems="ge", window=HOUR)
+    part = gnss.read_rinex_nav(TL.nav, systems="ge", span=HOUR)
     lo, hi = (_gps_seconds(nav3, t) for t in HOUR)
     keep = np.isin(nav3.system, ["G", "E"]) & (nav3.toe >= lo) & (nav3.toe <= hi)
     _assert_same_records(part, nav3, keep)
     assert len(part) < len(nav3) / 4                  # most of the day's file is never converted
     only_c = gnss.read_rinex_nav(TL.nav, systems="C")
     _assert_same_records(only_c, nav3, nav3.system == "C")
-    window_only = gnss.read_rinex_nav(TL.nav, window=(np.datetime64(HOUR[0]), np.datetime64(HOUR[1])))
+    window_only = gnss.read_rinex_nav(TL.nav, span=(np.datetime64(HOUR[0]), np.datetime64(HOUR[1])))
     _assert_same_records(window_only, nav3, (nav3.toe >= lo) & (nav3.toe <= hi))
 
 
@@ -56,8 +56,8 @@ def test_record_by_record_path_filters_the_same(tmp_path, nav3):
     head, _, body = text.partition("END OF HEADER")
     p = tmp_path / "BRDC_stripped.rnx"
     p.write_text(head + "END OF HEADER" + "\n".join(ln.rstrip() for ln in body.split("\n")))
-    stripped = gnss.read_rinex_nav(p, systems="GC", window=HOUR)
-    fast = gnss.read_rinex_nav(TL.nav, systems="GC", window=HOUR)
+    stripped = gnss.read_rinex_nav(p, systems="GC", span=HOUR)
+    fast = gnss.read_rinex_nav(TL.nav, systems="GC", span=HOUR)
     for name in _rinex._PER_RECORD:
         a, b = getattr(stripped, name), getattr(fast, name)
         assert np.array_equal(a, b, equal_nan=a.dtype.kind == "f"), name
@@ -66,7 +66,7 @@ def test_record_by_record_path_filters_the_same(tmp_path, nav3):
 def test_rinex2_navigation_file_filters_alike():
     full = gnss.read_rinex_nav(DS.nav["0759"])
     t = ("2005-04-02T00:00", "2005-04-02T02:00")
-    part = gnss.read_rinex_nav(DS.nav["0759"], systems="G", window=t)
+    part = gnss.read_rinex_nav(DS.nav["0759"], systems="G", span=t)
     lo, hi = (_gps_seconds(full, x) for x in t)
     _assert_same_records(part, full, (full.toe >= lo) & (full.toe <= hi))
     with pytest.raises(ValueError, match="holds no BeiDou ephemeris"):
@@ -94,7 +94,7 @@ def test_fixes_from_rinex2_files_are_unchanged():
 
 def test_window_outside_the_file_and_a_file_of_another_day(tmp_path, nav3):
     with pytest.raises(ValueError, match="holds no GPS ephemeris with toe from 2022-01-03"):
-        gnss.read_rinex_nav(TL.nav, systems="G", window=("2022-01-03", "2022-01-04"))
+        gnss.read_rinex_nav(TL.nav, systems="G", span=("2022-01-03", "2022-01-04"))
     # an observation file of another day: the message still names the navigation file's whole span
     lines = DS.obs["0759"].read_text().splitlines()
     moved = [ln.replace(" 05  4  2", " 05  4 12", 1) if ln.startswith(" 05  4  2") else ln for ln in lines]
@@ -108,11 +108,11 @@ def test_window_outside_the_file_and_a_file_of_another_day(tmp_path, nav3):
     (dict(systems=5), "string of system letters"),
     (dict(systems=""), "string of system letters"),
     (dict(systems="GR"), r"\['R'\] have no Keplerian records"),
-    (dict(window="2022-01-01"), "pair"),
-    (dict(window=("2022-01-01",)), "pair"),
-    (dict(window=(0, 3600)), "dates and times"),
-    (dict(window=("2022-01-01", "yesterday")), "not a date and time"),
-    (dict(window=("2022-01-02", "2022-01-01")), "end not before the start"),
+    (dict(span="2022-01-01"), "pair"),
+    (dict(span=("2022-01-01",)), "pair"),
+    (dict(span=(0, 3600)), "dates and times"),
+    (dict(span=("2022-01-01", "yesterday")), "not a date and time"),
+    (dict(span=("2022-01-02", "2022-01-01")), "end not before the start"),
 ])
 def test_bad_selection_arguments(kw, match):
     with pytest.raises(ValueError, match=match):

@@ -592,7 +592,7 @@ class BroadcastEphemerides:
         return float(self.toe.min()), float(self.toe.max())
 
 
-def read_nav(path, *, systems: str | None = None, window=None) -> BroadcastEphemerides:
+def read_nav(path, *, systems: str | None = None, span=None) -> BroadcastEphemerides:
     """Read a navigation file: RINEX 2 GPS (with georinex) or RINEX 3/4 mixed (GPS, BeiDou, Galileo; own reader).
 
     GLONASS, SBAS, QZSS and NavIC records of mixed files are skipped (GLONASS
@@ -603,7 +603,7 @@ def read_nav(path, *, systems: str | None = None, window=None) -> BroadcastEphem
     path : path
     systems : str, optional
         Keep only the records of these systems (``"G"``, ``"GC"``, ``"GEC"``, …); default all.
-    window : (start, end), optional
+    span : (start, end), optional
         Keep only the records whose reference time ``toe`` (GPS time) lies in this closed
         interval; ``start`` and ``end`` are anything :class:`numpy.datetime64` takes
         (``"2022-01-01T00:00"``, ``datetime.datetime``). Default: every record.
@@ -612,7 +612,7 @@ def read_nav(path, *, systems: str | None = None, window=None) -> BroadcastEphem
     field, and their other 29 numbers are never converted: a day's mixed file is read
     several times faster for an hour of observations. Kept records are the same
     numbers as in a full read, on the same GPS week ``week`` (that of the whole
-    file), so fixes computed from them are identical as long as the window covers every
+    file), so fixes computed from them are identical as long as the span covers every
     ``toe`` the fix may use (:func:`mcsensors.gnss.prepare_epochs` reads with the
     observations' span widened by the two hours an ephemeris is used for).
 
@@ -620,7 +620,7 @@ def read_nav(path, *, systems: str | None = None, window=None) -> BroadcastEphem
     ------
     ValueError
         If it cannot be read or it holds no GPS (RINEX 2) or no GPS/BeiDou/Galileo ephemeris
-        (within ``window``, of ``systems``); if ``systems`` or ``window`` is not valid.
+        (within ``span``, of ``systems``); if ``systems`` or ``span`` is not valid.
 
     Examples
     --------
@@ -629,7 +629,7 @@ def read_nav(path, *, systems: str | None = None, window=None) -> BroadcastEphem
     >>> len(nav), nav.week, nav.alpha.tolist()
     (162, 1316, [1.118e-08, 1.49e-08, -5.96e-08, -5.96e-08])
     """
-    systems, window = _nav_selection(systems, window)
+    systems, span = _nav_selection(systems, span)
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"RINEX navigation file {path} does not exist")
@@ -639,7 +639,7 @@ def read_nav(path, *, systems: str | None = None, window=None) -> BroadcastEphem
         if head[20:21] != "N":
             raise ValueError(f"{path} is RINEX {head[:9].strip()} type {head[20:21]!r}, not a navigation file "
                              "(type 'N')")
-        return _read_nav3(path, raw, systems, window)
+        return _read_nav3(path, raw, systems, span)
     if "RINEX VERSION" not in head or not head[:9].strip().startswith("2") or head[20:21] not in ("N", "G"):
         raise ValueError(f"{path} is not a RINEX 2 GPS navigation file (type 'N' in the first line)")
     if head[20:21] == "G":
@@ -687,11 +687,11 @@ def read_nav(path, *, systems: str | None = None, window=None) -> BroadcastEphem
         sqrt_a=g["sqrtA"], cic=g["Cic"], omega0=g["Omega0"], cis=g["Cis"], i0=g["Io"], crc=g["Crc"],
         omega=g["omega"], omega_dot=g["OmegaDot"], idot=g["IDOT"], tgd=g["TGD"], health=g["health"],
         sv_accuracy=g["SVacc"], alpha=iono[:4].copy(), beta=iono[4:].copy())
-    if systems is None and window is None:
+    if systems is None and span is None:
         return nav
-    keep = _keep_records(nav.system, nav.toe, week0, systems, window)
+    keep = _keep_records(nav.system, nav.toe, week0, systems, span)
     if not keep.any():
-        raise ValueError(_no_records_message(path, systems, window))
+        raise ValueError(_no_records_message(path, systems, span))
     return _subset_records(nav, keep)
 
 
@@ -708,8 +708,8 @@ def _subset_records(nav: BroadcastEphemerides, keep) -> BroadcastEphemerides:
     return dataclasses.replace(nav, **{k: getattr(nav, k)[keep] for k in _PER_RECORD})
 
 
-def _nav_selection(systems, window):
-    """``read_nav``'s ``systems`` and ``window``, checked: (letters or None, (start, end) datetime64[ns] or None)."""
+def _nav_selection(systems, span):
+    """``read_nav``'s ``systems`` and ``span``, checked: (letters or None, (start, end) datetime64[ns] or None)."""
     if systems is not None:
         if not isinstance(systems, str) or not systems.strip():
             raise ValueError(f"systems must be a string of system letters such as 'G', 'GC' or 'GEC', got {systems!r}")
@@ -718,46 +718,46 @@ def _nav_selection(systems, window):
         if bad:
             raise ValueError(f"systems {bad} have no Keplerian records to read: use G (GPS), C (BeiDou) and "
                              f"E (Galileo), e.g. systems='GEC'")
-    if window is not None:
-        example = "window=('2022-01-01T00:00', '2022-01-01T01:00') (GPS time)"
-        if isinstance(window, (str, bytes)) or not hasattr(window, "__len__") or len(window) != 2:
-            raise ValueError(f"window must be a pair (start, end), e.g. {example}; got {window!r}")
+    if span is not None:
+        example = "span=('2022-01-01T00:00', '2022-01-01T01:00') (GPS time)"
+        if isinstance(span, (str, bytes)) or not hasattr(span, "__len__") or len(span) != 2:
+            raise ValueError(f"span must be a pair (start, end), e.g. {example}; got {span!r}")
         ends = []
-        for t in window:
+        for t in span:
             if not isinstance(t, (str, _dt.date, np.datetime64)):
-                raise ValueError(f"window times must be dates and times (str, datetime or numpy.datetime64), "
+                raise ValueError(f"span times must be dates and times (str, datetime or numpy.datetime64), "
                                  f"e.g. {example}; got {t!r}")
             try:
                 ends.append(np.datetime64(t, "ns"))
             except (TypeError, ValueError) as e:
-                raise ValueError(f"window time {t!r} is not a date and time ({e}); e.g. {example}") from None
+                raise ValueError(f"span time {t!r} is not a date and time ({e}); e.g. {example}") from None
         if np.isnat(ends[0]) or np.isnat(ends[1]) or ends[1] < ends[0]:
-            raise ValueError(f"window {window!r}: start and end must be times and the end not before the start, "
+            raise ValueError(f"span {span!r}: start and end must be times and the end not before the start, "
                              f"e.g. {example}")
-        window = tuple(ends)
-    return systems, window
+        span = tuple(ends)
+    return systems, span
 
 
-def _keep_records(system, toe, week0, systems, window) -> np.ndarray:
-    """Mask of the records of ``systems`` whose toe (s of GPS week ``week0``) is within ``window``."""
+def _keep_records(system, toe, week0, systems, span) -> np.ndarray:
+    """Mask of the records of ``systems`` whose toe (s of GPS week ``week0``) is within ``span``."""
     keep = np.ones(len(system), bool) if systems is None else np.isin(system, list(systems))
-    if window is not None:
-        lo, hi = _window_seconds(window, week0)
+    if span is not None:
+        lo, hi = _span_seconds(span, week0)
         keep &= (toe >= lo) & (toe <= hi)
     return keep
 
 
-def _window_seconds(window, week0):
-    """The window's ends in seconds of GPS week ``week0``."""
+def _span_seconds(span, week0):
+    """The span's ends in seconds of GPS week ``week0``."""
     gps0 = np.datetime64("1980-01-06T00:00:00", "ns") + np.timedelta64(int(week0) * 7, "D")
-    return tuple((w - gps0).astype("int64") / 1e9 for w in window)
+    return tuple((w - gps0).astype("int64") / 1e9 for w in span)
 
 
-def _no_records_message(path, systems, window) -> str:
+def _no_records_message(path, systems, span) -> str:
     what = ", ".join(_SYSTEM_NAMES[c] for c in systems) if systems else "GPS, BeiDou or Galileo"
-    when = f" with toe from {window[0]} to {window[1]} GPST" if window is not None else ""
+    when = f" with toe from {span[0]} to {span[1]} GPST" if span is not None else ""
     return (f"{path} holds no {what} ephemeris{when}; pass the systems and times of the observations "
-            f"(or no systems/window to read every record)")
+            f"(or no systems/span to read every record)")
 
 
 _SYSTEM_NAMES = {"G": "GPS", "C": "BeiDou", "E": "Galileo"}
@@ -772,10 +772,10 @@ _HOURS = "ABCDEFGHIJKLMNOPQRSTUVWX"
 _RECORD3 = r"^[GCE][ 0-9][0-9] [12][0-9]{3} "       # (compiled only when needed: the slower path)
 
 
-def _read_nav3(path: Path, raw: bytes, systems=None, window=None) -> BroadcastEphemerides:
+def _read_nav3(path: Path, raw: bytes, systems=None, span=None) -> BroadcastEphemerides:
     """RINEX 3.0x / 4.0x navigation file: the Keplerian records of GPS, BeiDou and Galileo.
 
-    ``systems``, ``window``: checked by :func:`_nav_selection`; records outside them are
+    ``systems``, ``span``: checked by :func:`_nav_selection`; records outside them are
     dropped before their numbers are converted.
     """
     hdr_end = raw.find(b"END OF HEADER")
@@ -893,14 +893,14 @@ def _read_nav3(path: Path, raw: bytes, systems=None, window=None) -> BroadcastEp
     days = _days_since_gps_epoch(cal[:, 0], cal[:, 1], cal[:, 2])
     secs = cal[:, 3] * 3600.0 + cal[:, 4] * 60.0 + cal[:, 5]
     week0 = int((days // 7).min())
-    if systems is not None or window is not None:
+    if systems is not None or span is not None:
         keep = np.ones(len(sat), bool) if systems is None else np.isin(system, list(systems))
-        if window is not None and keep.any():
+        if span is not None and keep.any():
             # Only toe (field 11) of the candidates is converted to decide, then the week (field 21)
-            # of those whose toe can fall in the window: toe is toe_sow (GPS time) plus whole weeks.
+            # of those whose toe can fall in the span: toe is toe_sow (GPS time) plus whole weeks.
             k = np.flatnonzero(keep)
             toe_sow = _numbers(path, field_of(k, 11))
-            lo, hi = _window_seconds(window, week0)
+            lo, hi = _span_seconds(span, week0)
             if hi - lo < SECONDS_PER_WEEK - 1.0:
                 r = np.mod(toe_sow - np.where(system[k] == "C", BDT_MINUS_GPST, 0.0) - lo, SECONDS_PER_WEEK)
                 near = (r <= hi - lo + 1e-3) | (r >= SECONDS_PER_WEEK - 1e-3)
@@ -911,7 +911,7 @@ def _read_nav3(path: Path, raw: bytes, systems=None, window=None) -> BroadcastEp
             keep[k] = (toe >= lo) & (toe <= hi)
         idx = np.flatnonzero(keep)
         if idx.size == 0:
-            raise ValueError(_no_records_message(path, systems, window))
+            raise ValueError(_no_records_message(path, systems, span))
         sat, system, days, secs = sat[idx], system[idx], days[idx], secs[idx]
     else:
         idx = slice(None)

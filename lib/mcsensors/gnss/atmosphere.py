@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._compat import keyword_only
 from ._constants import C
 
 
@@ -105,7 +106,8 @@ def klobuchar_bds(alpha, beta, lat, lon, azimuth, elevation, tow_bdt) -> np.ndar
     return C * iz / np.sqrt(1.0 - k * k)
 
 
-def saastamoinen(lat, height, elevation, humidity: float = 0.7) -> np.ndarray:
+@keyword_only(3)
+def saastamoinen(lat, height, elevation, *, humidity: float = 0.7) -> np.ndarray:
     """Tropospheric delay (m) of the Saastamoinen model with a standard atmosphere.
 
     Pressure and temperature from the standard atmosphere at ``height``

@@ -73,7 +73,8 @@ def pseudorange_corrections(base_obs, nav, base_position=None, *, elevation_mask
     ((120, 11), True)
     """
     ep = prepare_epochs(base_obs, nav, code=code)
-    pos = ep.reference_position if base_position is None else validation.vector(base_position, "base_position", what="one ECEF position")
+    pos = (ep.reference_position if base_position is None
+           else validation.vector(base_position, "base_position", what="one ECEF position"))
     if not np.isfinite(pos).all() or np.linalg.norm(pos) < 6.0e6:
         raise ValueError(f"the base position {pos} is not near the Earth's surface; pass base_position")
     sat = np.where(np.isfinite(ep.sat_pos), ep.sat_pos, _DUMMY_SAT)  # unused rows: any finite far point
@@ -156,11 +157,12 @@ def dgps_positions(rover_obs, base_obs, nav, *, base_position=None, elevation_ma
             c = c + klobuchar(ep.alpha, ep.beta, llh[:, :1], llh[:, 1:2], az, el, tow)
         return c, None
 
-    pos, clk, d, mask, res, az, el, its, _ = _solve_epochs(ep, corr, elevation_mask_deg=elevation_mask_deg,
+    pos, clk, d, mask, res, az, el, its, ex = _solve_epochs(ep, corr, elevation_mask_deg=elevation_mask_deg,
                                                            weights=weights)
     return PositionSolutions(station=ep.station, week=ep.week, times=ep.tow, positions=pos, clock_bias=clk,
                              dop=d, n_sats=mask.sum(axis=1), residuals=res, elevation=el, azimuth=az,
                              used=mask, prns=ep.prns, iterations=its, reference_position=ep.reference_position,
                              options=dict(method="dgps", base=prc.station, base_position=prc.base_position,
                                           iono=iono, tropo=tropo, code=code,
-                                          elevation_mask_deg=elevation_mask_deg, weights=weights))
+                                          elevation_mask_deg=elevation_mask_deg, weights=weights),
+                             converged=ex["converged"])

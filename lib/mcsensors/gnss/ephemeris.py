@@ -10,10 +10,11 @@ from pathlib import Path
 
 import numpy as np
 
+from .._compat import keyword_only
 from ._constants import C, GM, GPS_ORBIT_RADIUS, OMEGA_E
 from ._rinex import SECONDS_PER_WEEK, BroadcastEphemerides, PreciseOrbits
-from .coordinates import ecef_to_geodetic  # (examples)
-from .rinex import _as_nav, read_rinex_nav, read_sp3
+from .coordinates import ecef_to_geodetic  # noqa: F401 (also the examples)
+from .rinex import _as_nav, read_rinex_nav, read_sp3  # noqa: F401 (also the examples)
 
 
 _DUMMY_SAT = np.array([GPS_ORBIT_RADIUS, 0.0, 0.0])
@@ -359,7 +360,8 @@ def _lagrange(x: np.ndarray, y: np.ndarray, t: np.ndarray, order: int = 10) -> n
     return out
 
 
-def broadcast_orbit_errors(nav, sp3, times=None, *, sats=None) -> OrbitErrors:
+@keyword_only(2)
+def broadcast_orbit_errors(nav, sp3, *, times=None, sats=None) -> OrbitErrors:
     """Compare broadcast-ephemeris orbits and clocks with precise ones (SP3), satellite by satellite.
 
     Parameters
@@ -380,7 +382,7 @@ def broadcast_orbit_errors(nav, sp3, times=None, *, sats=None) -> OrbitErrors:
     --------
     >>> from mcsensors import datasets
     >>> tl = datasets.load_tlse_2022()
-    >>> err = broadcast_orbit_errors(tl.nav, tl.sp3, 518400.0 + np.arange(0, 3600.0, 300.0))
+    >>> err = broadcast_orbit_errors(tl.nav, tl.sp3, times=518400.0 + np.arange(0, 3600.0, 300.0))
     >>> err.radial.shape, bool(0.3 < np.sqrt(np.nanmean(err.sisre ** 2)) < 2.0)
     ((12, 32), True)
     """

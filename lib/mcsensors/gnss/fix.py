@@ -10,9 +10,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import validation
+from .._compat import keyword_only, warn_deprecated
+from ..results import FitResult
 from ._constants import C, OMEGA_E
-from .coordinates import _enu_matrix_of, azimuth_elevation, ecef_to_enu, geodetic_to_ecef
-from .measurement import _rows3, pseudorange, random_constellation, sagnac_rotation, satellites_from_sky
+from .coordinates import _enu_matrix_of, azimuth_elevation, ecef_to_enu
+from .measurement import _rows3, sagnac_rotation
+# for the examples
+from .coordinates import geodetic_to_ecef  # noqa: F401, E402
+from .measurement import pseudorange, random_constellation, satellites_from_sky  # noqa: F401, E402
 
 
 class PoorGeometryWarning(UserWarning):
@@ -117,12 +122,17 @@ def dop(sat_pos, receiver_pos) -> DOP:
     return _dop_from_unit(u)[0]
 
 
-@dataclass
-class PositionFix:
-    """Result of :func:`solve_position`.
+@dataclass(repr=False)
+class PositionFix(FitResult):
+    """Result of :func:`solve_position`: a :class:`mcsensors.results.FitResult`.
 
     Attributes
     ----------
+    params, names : ndarray, tuple
+        ``[x, y, z, clock_bias]`` and, with several systems, one ``isb_<letter>`` per further
+        system (m), named ``("x", "y", "z", "clock_bias", "isb_C", …)``.
+    std : ndarray
+        Their 1σ, the square roots of the diagonal of ``covariance`` (m).
     position : ndarray, shape (3,)
         Receiver ECEF position ``p_r`` (m).
     clock_bias : float
@@ -131,8 +141,15 @@ class PositionFix:
         Of the satellites used, at ``position``.
     residuals : ndarray, shape (N,)
         ``ρ_k − (‖R_z p_{s,k} − p_r‖ + b)`` at the solution (m); NaN for an excluded satellite.
+        ``rms`` is that of the satellites used.
     iterations : int
         Gauss–Newton steps taken.
+    converged : bool
+        Always True: :func:`solve_position` raises when Gauss–Newton does not converge.
+    checks : dict
+        ``{"chi2": bool}``: True if the residuals are consistent with the assumed noise
+        (``chi2 <= chi2_threshold``, or no redundancy to test). ``passed`` is False, and
+        ``message`` says why, when it fails.
     used : ndarray of bool, shape (N,)
         Satellites in the fix (all unless RAIM excluded one).
     excluded : list of int
@@ -140,8 +157,6 @@ class PositionFix:
     chi2, chi2_threshold : float
         Test statistic ``Σ w_k v_k²`` and its threshold at false-alarm probability
         ``alpha`` for ``N − 4`` degrees of freedom (NaN when ``N = 4``: no redundancy).
-    chi2_ok : bool
-        True if the residuals are consistent with the assumed noise.
     covariance : ndarray, shape (4, 4) or (4 + G − 1, 4 + G − 1)
         ``(H^T W H)^{-1}`` of ``[x, y, z, b]`` (m²) (and the inter-system biases), with ``W``
         the weights (``1/σ²``).
@@ -149,21 +164,48 @@ class PositionFix:
         With ``systems``: the inter-system bias of each further system (m), ``{"C": 12.3}``.
     """
 
-    position: np.ndarray
-    clock_bias: float
-    dop: DOP
-    residuals: np.ndarray
-    iterations: int
-    used: np.ndarray
+    position: np.ndarray | None = None
+    clock_bias: float = float("nan")
+    dop: DOP | None = None
+    used: np.ndarray | None = None
     excluded: list = field(default_factory=list)
     chi2: float = float("nan")
     chi2_threshold: float = float("nan")
-    chi2_ok: bool = True
-    covariance: np.ndarray | None = None
     isb: dict = field(default_factory=dict)
 
+    _saved = ("used", "excluded", "checks")
+    _rms_unit = "m"
 
-def elevation_weights(elevation, a: float = 0.3, b: float = 0.3, iono=None, iono_fraction: float = 0.5):
+    def __post_init__(self):
+        if self.position is None and len(self.params) >= 4:       # rebuilt from params (from_dict)
+            p = np.asarray(self.params, dtype=float)
+            self.position, self.clock_bias = p[:3].copy(), float(p[3])
+            self.isb = {n.removeprefix("isb_"): float(v) for n, v in zip(self.names[4:], p[4:])}
+        elif len(self.params) == 0 and self.position is not None:
+            self.params = np.array([*self.position, self.clock_bias, *self.isb.values()], dtype=float)
+            self.names = ("x", "y", "z", "clock_bias") + tuple(f"isb_{s}" for s in self.isb)
+        if self.used is not None:
+            self.used = np.asarray(self.used, dtype=bool)
+        cov = np.asarray(self.covariance, dtype=float)
+        if len(self.std) == 0 and cov.shape == (len(self.params),) * 2:
+            self.std = np.sqrt(np.clip(np.diag(cov), 0.0, None))
+
+    @property
+    def rms(self) -> float:
+        """RMS of the residuals of the satellites used (m); NaN without residuals."""
+        r = np.asarray(self.residuals, dtype=float)
+        r = r[np.isfinite(r)]
+        return float(np.sqrt(np.mean(r * r))) if r.size else float("nan")
+
+    @property
+    def chi2_ok(self) -> bool:
+        """Deprecated spelling of ``checks["chi2"]``."""
+        warn_deprecated("PositionFix.chi2_ok", "PositionFix.checks['chi2'] (or .passed)")
+        return bool(self.checks.get("chi2", True))
+
+
+@keyword_only(1)
+def elevation_weights(elevation, *, a: float = 0.3, b: float = 0.3, iono=None, iono_fraction: float = 0.5):
     """Weights ``1/σ²`` of pseudoranges that grow noisier towards the horizon.
 
     ``σ² = a² + b²/sin²(el) + (iono_fraction · I)²``: receiver noise and
@@ -326,7 +368,8 @@ def _gn_single(sat, rho, w, x, *, sagnac, fixed, max_iter, tol, isb=None):
     return x, rho - r - model_clock(x), u, it, ok, cond
 
 
-def solve_position(sat_pos, pseudoranges, x0=None, weights=None, *, sagnac: bool = True, clock_bias=None,
+@keyword_only(2)
+def solve_position(sat_pos, pseudoranges, *, x0=None, weights=None, sagnac: bool = True, clock_bias=None,
                    sigma: float = 3.0, raim: bool = False, alpha: float = 1e-3, max_iter: int = 20,
                    tol: float = 1e-4, warn_gdop: float = 20.0, systems=None) -> PositionFix:
     """The least-squares fix: receiver position and clock from ≥ 4 pseudoranges (Gauss–Newton).
@@ -475,7 +518,7 @@ def solve_position(sat_pos, pseudoranges, x0=None, weights=None, *, sagnac: bool
         raise ValueError(f"Gauss-Newton did not converge in {max_iter} iterations (last step above {tol} m); "
                          "check that the pseudoranges match the satellites and are corrected")
     fix = finish(u, xs, v, iters, used, w)
-    if raim and not fix.chi2_ok:
+    if raim and not fix.checks["chi2"]:
         fix = _raim(fix, xs, w, run, finish, need)
     if fix.dop.gdop > warn_gdop:
         warnings.warn(f"poor satellite geometry: {fix.dop}; the fix is valid but its errors are amplified",
@@ -522,8 +565,11 @@ def _finish_fix(u, xs, v, iters, used, w, alpha, fixed, isb=None, order=""):
                 hdop=float(np.sqrt(qp[0] + qp[1])), vdop=float(np.sqrt(qp[2])), tdop=float(np.sqrt(qt)))
     res = np.where(used, v, np.nan)
     isb_d = {order[1 + j]: (float(xs[4 + j]) if present[j] else float("nan")) for j in range(nb)}
+    ok = bool(dof <= 0 or chi2 <= thr)
+    why = "" if ok else (f"the residuals fail the chi-square test (chi2 = {chi2:.1f} > {thr:.1f}): a pseudorange "
+                         "is inconsistent with the others or the noise is larger than assumed; try raim=True")
     return PositionFix(position=xs[:3].copy(), clock_bias=float(xs[3]), dop=d, residuals=res, iterations=iters,
-                       used=used.copy(), chi2=chi2, chi2_threshold=thr, chi2_ok=bool(dof <= 0 or chi2 <= thr),
+                       used=used.copy(), chi2=chi2, chi2_threshold=thr, checks={"chi2": ok}, message=why,
                        covariance=cov, isb=isb_d)
 
 
@@ -545,7 +591,7 @@ def _raim(fix, xs, w, run, finish, n_par):
         if best is None or f.chi2 < best.chi2:
             best = f
             best.excluded = [k]
-    if best is None or not best.chi2_ok:
+    if best is None or not best.checks["chi2"]:
         warnings.warn("the chi-square test fails and no single satellite explains it; the fix is kept "
                       "with all satellites", RuntimeWarning, stacklevel=3)
         return fix

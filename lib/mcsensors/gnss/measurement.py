@@ -9,8 +9,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import validation
+from .._compat import keyword_only
 from ._constants import C, GPS_ORBIT_RADIUS, OMEGA_E
-from .coordinates import _enu_matrix_of, azimuth_elevation, geodetic_to_ecef
+from .coordinates import _enu_matrix_of, azimuth_elevation, geodetic_to_ecef  # noqa: F401 (also the examples)
 
 
 def _rows3(x, name: str, min_rows: int = 1) -> np.ndarray:
@@ -63,7 +64,8 @@ def _geometric_range(sat, rx, sagnac=True, iters=2):
     return r, rot
 
 
-def pseudorange(sat_pos, receiver_pos, clock_bias: float = 0.0, *, sat_clock=0.0, iono=0.0, tropo=0.0,
+@keyword_only(2)
+def pseudorange(sat_pos, receiver_pos, *, clock_bias: float = 0.0, sat_clock=0.0, iono=0.0, tropo=0.0,
                 sagnac: bool = True) -> np.ndarray:
     """The pseudorange model ``ρ_k = ‖R_z(ω_e τ_k) p_{s,k} − p_r‖ + b − c δt_{s,k} + I_k + T_k``.
 
@@ -101,7 +103,8 @@ def pseudorange(sat_pos, receiver_pos, clock_bias: float = 0.0, *, sat_clock=0.0
 
 # ---- simulated constellations -------------------------------------------------------------------
 
-def satellites_from_sky(receiver_pos, azimuth, elevation, radius: float = GPS_ORBIT_RADIUS) -> np.ndarray:
+@keyword_only(3)
+def satellites_from_sky(receiver_pos, azimuth, elevation, *, radius: float = GPS_ORBIT_RADIUS) -> np.ndarray:
     """ECEF positions of satellites on a sphere of ``radius`` seen at ``azimuth``, ``elevation`` (rad).
 
     Examples
@@ -142,7 +145,7 @@ def random_constellation(receiver_pos, n_sats: int, *, rng: np.random.Generator,
     s0 = np.sin(np.radians(elevation_mask_deg))
     el = np.arcsin(rng.uniform(s0, 1.0, n_sats))
     az = rng.uniform(0.0, 2 * np.pi, n_sats)
-    return satellites_from_sky(receiver_pos, az, el, radius)
+    return satellites_from_sky(receiver_pos, az, el, radius=radius)
 
 
 # ---- the measurement model ----------------------------------------------------------------------------
@@ -189,7 +192,8 @@ class Measurement:
     grade: GpsGrade
 
 
-def measure(t, p, grade="C/A", *, rng: np.random.Generator, bias0=None, rate_hz: float | None = None) -> Measurement:
+@keyword_only(2)
+def measure(t, p, *, grade="C/A", rng: np.random.Generator, bias0=None, rate_hz: float | None = None) -> Measurement:
     """The lecture's GPS measurement model ``ᵉp_GPS = ᵉp + b_p + n_p`` with ``ḃ_p = n_{b_p}``.
 
     The true trajectory ``p(t)`` (NED, m) is sampled at the receiver's update
@@ -214,7 +218,7 @@ def measure(t, p, grade="C/A", *, rng: np.random.Generator, bias0=None, rate_hz:
     --------
     >>> t = np.linspace(0.0, 60.0, 6001)
     >>> p = np.c_[t, 0 * t, -10 + 0 * t]
-    >>> m = measure(t, p, "RTK", rng=np.random.default_rng(0))
+    >>> m = measure(t, p, grade="RTK", rng=np.random.default_rng(0))
     >>> len(m.t), bool(np.abs(m.p_gps - m.p_true).max() < 0.2)
     (601, True)
     """

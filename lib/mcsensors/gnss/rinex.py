@@ -4,8 +4,9 @@
 
 from __future__ import annotations
 
-import numpy as np
+import numpy as np  # noqa: F401 (the examples)
 
+from .._compat import renamed
 from ._rinex import BroadcastEphemerides, PreciseOrbits, RinexObservations
 from ._rinex import read_nav as _read_nav, read_obs as _read_obs, read_sp3 as _read_sp3
 
@@ -21,7 +22,7 @@ def read_rinex_obs(path, *, codes=None) -> RinexObservations:
 
     georinex 1.16.2 truncates some RINEX-2 time tags by a millisecond
     (``29.9990000`` s read as 29.998 s), which moves the fix by about 0.7 m; this
-    reader (:func:`mcsensors._rinex.read_obs`) keeps them to the nanosecond.
+    reader (:func:`mcsensors.gnss._rinex.read_obs`) keeps them to the nanosecond.
 
     Returns
     -------
@@ -49,7 +50,8 @@ def read_rinex_obs(path, *, codes=None) -> RinexObservations:
     return _read_obs(path, codes=codes)
 
 
-def read_rinex_nav(path, *, systems: str | None = None, window=None) -> BroadcastEphemerides:
+@renamed(window="span")
+def read_rinex_nav(path, *, systems: str | None = None, span=None) -> BroadcastEphemerides:
     """Read a navigation file: broadcast ephemerides and ionosphere coefficients.
 
     RINEX 2 GPS files with georinex; RINEX 3/4 mixed files (GPS, BeiDou, Galileo
@@ -61,11 +63,12 @@ def read_rinex_nav(path, *, systems: str | None = None, window=None) -> Broadcas
     path : path
     systems : str, optional
         Only the records of these systems (``"GEC"``, …); default every one.
-    window : (start, end), optional
+    span : (start, end), optional
         Only the records whose ``toe`` (GPS time) is in ``[start, end]``
         (``numpy.datetime64`` or ISO strings); default every record. The others are
         skipped by their epoch line before their numbers are converted (see
-        :func:`mcsensors._rinex.read_nav`); the kept ones are exactly those of a full read.
+        :func:`mcsensors.gnss._rinex.read_nav`); the kept ones are exactly those of a full read.
+        (``window=`` is the deprecated spelling.)
 
     Returns
     -------
@@ -83,11 +86,11 @@ def read_rinex_nav(path, *, systems: str | None = None, window=None) -> Broadcas
     >>> sorted(set(mixed.system.tolist())), mixed.bds_alpha.tolist()
     (['C', 'E', 'G'], [1.4901e-08, 7.4506e-09, -4.1723e-07, 7.1526e-07])
     >>> hour = read_rinex_nav(datasets.load_tlse_2022().nav, systems="GC",
-    ...                       window=("2021-12-31T22:00", "2022-01-01T03:00"))
+    ...                       span=("2021-12-31T22:00", "2022-01-01T03:00"))
     >>> len(mixed), len(hour), sorted(set(hour.system.tolist())), hour.week == mixed.week
     (7153, 199, ['C', 'G'], True)
     """
-    return _read_nav(path, systems=systems, window=window)
+    return _read_nav(path, systems=systems, span=span)
 
 
 def read_sp3(path) -> PreciseOrbits:

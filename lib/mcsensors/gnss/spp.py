@@ -5,12 +5,14 @@ RAIM, and the solutions (saved and loaded).
 from __future__ import annotations
 
 import json
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from .. import validation
+from ..results import ShortRepr
 from ._constants import C, _L1
 from ._rinex import BDT_MINUS_GPST, SECONDS_PER_WEEK, BroadcastEphemerides, RinexObservations
 from ._rinex import read_nav as _read_nav, read_obs as _read_obs
@@ -142,7 +144,7 @@ def _nav_for(nav, obs: RinexObservations, systems: str) -> tuple[BroadcastEpheme
     t = obs.datetimes
     pad = np.timedelta64(int(_MAX_DTOE) + 60, "s")
     try:
-        return _read_nav(nav, systems=systems, window=(t.min() - pad, t.max() + pad)), True
+        return _read_nav(nav, systems=systems, span=(t.min() - pad, t.max() + pad)), True
     except ValueError:
         return read_rinex_nav(nav), False
 
@@ -295,7 +297,7 @@ def prepare_epochs(obs, nav, *, code=None, systems: str | None = None) -> EpochD
 
 
 @dataclass
-class PositionSolutions:
+class PositionSolutions(ShortRepr):
     """Per-epoch fixes of a station (from :func:`single_point_positions` or :func:`dgps_positions`).
 
     Attributes
@@ -325,6 +327,11 @@ class PositionSolutions:
         this than the first system's clock explains. NaN where the system had no satellite.
     raim_excluded : list of list of str
         Per epoch, the satellites that RAIM excluded (``raim=True``).
+    chi2 : ndarray, shape (M,)
+        The χ² statistic of each fix's residuals (SPP; NaN without redundancy).
+    converged : ndarray of bool, shape (M,)
+        True where the epoch has a fix that converged; False where it has none: too few
+        satellites, or Gauss–Newton did not converge (those are NaN, and the solver warned).
     """
 
     station: str
@@ -348,6 +355,7 @@ class PositionSolutions:
     isb: np.ndarray = None
     raim_excluded: list = None
     chi2: np.ndarray = None
+    converged: np.ndarray = None
 
     def __post_init__(self):
         if self.sats is None:
@@ -358,10 +366,14 @@ class PositionSolutions:
             self.isb = np.zeros((len(self.times), 0))
         if self.raim_excluded is None:
             self.raim_excluded = [[] for _ in self.times]
+        if self.converged is None:      # (files saved before it was stored: every fix there converged)
+            self.converged = np.isfinite(self.positions).all(axis=1)
+        self.converged = np.asarray(self.converged, dtype=bool)
 
     def enu_errors(self, reference=None) -> np.ndarray:
         """Fix minus ``reference`` (default the header position) in local ENU (m), shape (M, 3)."""
-        ref = self.reference_position if reference is None else validation.vector(reference, "reference", what="one ECEF position")
+        ref = (self.reference_position if reference is None
+               else validation.vector(reference, "reference", what="one ECEF position"))
         return ecef_to_enu(self.positions, ref)
 
     def errors_3d(self, reference=None) -> np.ndarray:
@@ -405,7 +417,8 @@ class PositionSolutions:
 
 _SOLUTION_FORMAT = "mcsensors.gnss.PositionSolutions/1"
 _SOLUTION_ARRAYS = ("times", "positions", "clock_bias", "n_sats", "residuals", "elevation", "azimuth", "used",
-                    "prns", "iterations", "reference_position", "sats", "systems", "isb", "chi2")
+                    "prns", "iterations", "reference_position", "sats", "systems", "isb", "chi2",
+                    "converged")
 
 
 def _jsonable(x):
@@ -464,7 +477,10 @@ def _solve_epochs(ep: EpochData, rho_corr_fn, *, elevation_mask_deg, weights, sa
        the weights; iterate again, corrections and weights re-evaluated at each step.
 
     With several systems the unknowns are position, the receiver clock (in the first
-    system's time) and one inter-system bias per further system.
+    system's time) and one inter-system bias per further system. An epoch whose second
+    stage has not converged after ``max_iter`` steps gets no fix (NaN, like an epoch with
+    too few satellites), with one :class:`mcsensors.optimize.ConvergenceWarning` that
+    counts them; ``extra["converged"]`` (M,) is True where a fix converged.
     """
     M, S = ep.pseudorange.shape
     order, groups, isb = _system_groups(ep, systems)
@@ -511,13 +527,24 @@ def _solve_epochs(ep: EpochData, rho_corr_fn, *, elevation_mask_deg, weights, sa
     R = np.moveaxis(enu_matrix(llh[:, 0], llh[:, 1]), -1, 0)
     u_enu = np.einsum("mij,msj->msi", R, u)
     d, _ = _dop_from_unit(u_enu, mask.astype(float), isb)
+    # an epoch still stepping after max_iter (or gone non-finite) has no fix, rather than a wrong one
+    converged = enough & ~todo & np.isfinite(x).all(axis=1)
+    failed = enough & ~converged
+    if failed.any():
+        from ..optimize import ConvergenceWarning      # (here: a program that converges never imports it)
+
+        warnings.warn(f"{int(failed.sum())} of {M} epochs did not converge in {max_iter} Gauss-Newton iterations "
+                      f"(last step above {tol} m): their fixes are NaN (see .converged); check the observations "
+                      "and the navigation file of those epochs", ConvergenceWarning, stacklevel=3)
+        enough = converged
+        mask = mask & enough[:, None]
     pos = np.where(enough[:, None], x[:, :3], np.nan)
     clk = np.where(enough, x[:, 3], np.nan)
     res = np.where(mask, v, np.nan)
     dd = DOP(*(np.where(enough, a, np.nan) for a in (d.gdop, d.pdop, d.hdop, d.vdop, d.tdop)))
     present = (mask * 1.0) @ isb > 0 if isb is not None else np.zeros((M, 0), bool)
     isb_out = np.where(enough[:, None] & present, x[:, 4:], np.nan)
-    extra = dict(order=order, isb=isb_out, weights=ww, rho=rho, x=x, sat=sat, isb_cols=isb)
+    extra = dict(order=order, isb=isb_out, weights=ww, rho=rho, x=x, sat=sat, isb_cols=isb, converged=converged)
     return pos, clk, dd, mask, res, az, el, its, extra
 
 
@@ -654,7 +681,7 @@ def single_point_positions(obs_path, nav_path, *, iono: bool = True, tropo: bool
                                           elevation_mask_deg=elevation_mask_deg, weights=weights, systems=order,
                                           raim=raim),
                              sats=ep.sats, systems=ep.systems, system_order=order, isb=isb_out,
-                             raim_excluded=excluded, chi2=chi2)
+                             raim_excluded=excluded, chi2=chi2, converged=ex["converged"])
 
 
 def _raim_batch(ep, ex, pos, clk, isb_out, d, mask, res, chi2, dof, az, el, sigma, alpha, sagnac):

@@ -33,7 +33,7 @@ import warnings
 
 import numpy as np
 
-from .. import gnss
+from .. import gnss, validation
 from . import show
 
 __all__ = ["PseudorangeWidget", "pseudorange_widget", "simulate_sky", "bds_sky", "BDS_ISB_M"]
@@ -136,9 +136,7 @@ def _build_class():
         def __init__(self, rng=None, *, n_sats=7, elevation_mask_deg=10.0, sky=0, rotate_deg=0.0,
                      clock_bias_us=50.0, noise_m=3.0, iono=True, iono_model=False, estimate_clock=True,
                      iono_vertical_m=5.0, render=True, beidou=False):
-            self._rng = rng if rng is not None else np.random.default_rng(7)
-            if not isinstance(self._rng, np.random.Generator):
-                raise ValueError("rng must be a numpy.random.Generator, e.g. np.random.default_rng(0)")
+            self._rng = validation.generator(rng if rng is not None else np.random.default_rng(7))
             self._unit_noise = self._rng.standard_normal(_N_MAX)     # one draw, scaled by the slider
             self._unit_noise_bds = self._rng.standard_normal(_N_BDS)  # (drawn after GPS's: those stay the same)
             self.receiver = gnss.geodetic_to_ecef(RECEIVER_LLH)
@@ -199,7 +197,8 @@ def _build_class():
             sats = gnss.satellites_from_sky(self.receiver, az, el)
             b = v["clock_bias_us"] * 1e-6 * gnss.C
             iono = _iono_delay(el, self.iono_vertical_m) if v["iono"] else np.zeros(_N_MAX)
-            rho = gnss.pseudorange(sats, self.receiver, b, iono=iono) + v["noise_m"] * self._unit_noise
+            rho = (gnss.pseudorange(sats, self.receiver, clock_bias=b, iono=iono)
+                   + v["noise_m"] * self._unit_noise)
             if v["iono"] and v["iono_model"]:
                 rho = rho - 0.5 * iono        # a broadcast model removes about half
             systems = np.array(["G"] * _N_MAX)
@@ -208,7 +207,7 @@ def _build_class():
                 bpos, _, bnames = bds_sky(self.receiver)
                 baz, bel = gnss.azimuth_elevation(self.receiver, bpos)
                 biono = _iono_delay(bel, self.iono_vertical_m) if v["iono"] else np.zeros(_N_BDS)
-                brho = gnss.pseudorange(bpos, self.receiver, b + BDS_ISB_M, iono=biono) \
+                brho = gnss.pseudorange(bpos, self.receiver, clock_bias=b + BDS_ISB_M, iono=biono) \
                     + v["noise_m"] * self._unit_noise_bds
                 if v["iono"] and v["iono_model"]:
                     brho = brho - 0.5 * biono
