@@ -26,8 +26,9 @@ SEEDS = ("sky",)
 # Gauss-Newton _gn_batch / _gn_step and DOP _dop_from_unit) and the DGPS of task 6. None of them is used by
 # the set-up cells, the visible tests or the allowed building blocks; task 7 analyses fixes stored with the
 # data (datasets.load_tlse_2022().fixes) instead of running the solver.
-FORBIDDEN = {"gnss": ("solve_position", "dop", "single_point_positions", "dgps_positions", "pseudorange_corrections",
-                      "_gn_single", "_solve_epochs", "_gn_batch", "_gn_step", "_dop_from_unit")}
+FORBIDDEN = {"gnss.fix": ("solve_position", "dop", "_gn_single", "_gn_batch", "_gn_step", "_dop_from_unit"),
+             "gnss.spp": ("single_point_positions", "_solve_epochs"),
+             "gnss.dgps": ("dgps_positions", "pseudorange_corrections")}
 
 STATIONS = ("0759", "3040")
 

@@ -4,7 +4,6 @@ RAIM, and the solutions (saved and loaded).
 
 from __future__ import annotations
 
-import json
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -396,6 +395,8 @@ class PositionSolutions(ShortRepr):
         >>> bool(np.array_equal(again.positions, sol.positions, equal_nan=True)), again.system_order
         (True, 'G')
         """
+        import json     # (here, as in load_solutions: positioning itself, and the program, never need it)
+
         arrays = {}
         for name in _SOLUTION_ARRAYS:
             a = getattr(self, name)
@@ -436,6 +437,8 @@ def load_solutions(path) -> PositionSolutions:
     --------
     See :meth:`PositionSolutions.save`.
     """
+    import json
+
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"no solution file {path}")
