@@ -1,7 +1,7 @@
 """Store the library's own multi-GNSS fixes of the TLSE hour with the data set.
 
 Run from the repository root after a change to the positioning: ``python tools/tlse_fixes.py``, then refresh
-``data/SHA256SUMS`` (see ``data/README.md``). ``tests/lib/test_datasets.py`` fails while the stored fixes
+``data/SHA256SUMS`` (see ``data/README.md``). ``tests/lib/test_gnss.py`` fails while the stored fixes
 differ from what ``gnss.single_point_positions`` computes now.
 
 Why they are stored: assignment 07's task 7 analyses them, and the solver must be absent from the kernel
