@@ -26,8 +26,9 @@ SEEDS = ("sky",)
 # Gauss-Newton _gn_batch / _gn_step and DOP _dop_from_unit) and the DGPS of task 6. None of them is used by
 # the set-up cells, the visible tests or the allowed building blocks; task 7 analyses fixes stored with the
 # data (datasets.load_tlse_2022().fixes) instead of running the solver.
-FORBIDDEN = {"gnss": ("solve_position", "dop", "single_point_positions", "dgps_positions", "pseudorange_corrections",
-                      "_gn_single", "_solve_epochs", "_gn_batch", "_gn_step", "_dop_from_unit")}
+FORBIDDEN = {"gnss.fix": ("solve_position", "dop", "_gn_single", "_gn_batch", "_gn_step", "_dop_from_unit"),
+             "gnss.spp": ("single_point_positions", "_solve_epochs"),
+             "gnss.dgps": ("dgps_positions", "pseudorange_corrections")}
 
 STATIONS = ("0759", "3040")
 
@@ -53,7 +54,7 @@ def t1(c):
         rx = _receiver(r)
         sv = gnss.random_constellation(rx, int(r.integers(4, 11)), rng=r, elevation_mask_deg=10.0)
         bb = r.uniform(-3e5, 3e5)
-        rh = gnss.pseudorange(sv, rx, bb, sagnac=False) + r.normal(0, 2.0, len(sv))
+        rh = gnss.pseudorange(sv, rx, clock_bias=bb, sagnac=False) + r.normal(0, 2.0, len(sv))
         x0 = None if k % 2 else rx + r.normal(0, 1e4, 3)
         got = c.call("solve_fix", sv, rh, x0=x0)
         if c.judging:
@@ -103,7 +104,7 @@ def t4(c):
     for _ in range(5):
         rx = _receiver(r, 100.0)
         sv = gnss.random_constellation(rx, int(r.integers(5, 11)), rng=r, elevation_mask_deg=10.0)
-        rh = gnss.pseudorange(sv, rx, r.uniform(-3000, 3000), sagnac=False) + r.normal(0, 2.0, len(sv))
+        rh = gnss.pseudorange(sv, rx, clock_bias=r.uniform(-3000, 3000), sagnac=False) + r.normal(0, 2.0, len(sv))
         got = c.call("fix_without_clock", sv, rh)
         if c.judging:
             want = gnss.solve_position(sv, rh, clock_bias=0.0, sagnac=False, warn_gdop=np.inf).position

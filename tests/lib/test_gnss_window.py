@@ -1,4 +1,4 @@
-"""Reading only the navigation records a fix can use (``read_rinex_nav(systems=, window=)``) and the
+"""Reading only the navigation records a fix can use (``read_rinex_nav(systems=, span=)``) and the
 whole-process entry point ``python -m mcsensors.gnss spp`` (what ``benchmarks/bench_gnss.py`` times
 against RTKLIB's rnx2rtkp)."""
 
@@ -12,7 +12,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mcsensors import _rinex, datasets, gnss
+from mcsensors import datasets, gnss
+from mcsensors.gnss import _rinex
+from mcsensors.gnss.__main__ import _main
 
 from .tlse_fixtures import nav3, obs3  # noqa: F401 (fixtures)
 
@@ -37,14 +39,14 @@ def _assert_same_records(part, full, keep):
 
 
 def test_window_and_systems_keep_exactly_those_records_of_a_full_read(nav3):
-    part = gnss.read_rinex_nav(TL.nav, systems="ge", window=HOUR)
+    part = gnss.read_rinex_nav(TL.nav, systems="ge", span=HOUR)
     lo, hi = (_gps_seconds(nav3, t) for t in HOUR)
     keep = np.isin(nav3.system, ["G", "E"]) & (nav3.toe >= lo) & (nav3.toe <= hi)
     _assert_same_records(part, nav3, keep)
     assert len(part) < len(nav3) / 4                  # most of the day's file is never converted
     only_c = gnss.read_rinex_nav(TL.nav, systems="C")
     _assert_same_records(only_c, nav3, nav3.system == "C")
-    window_only = gnss.read_rinex_nav(TL.nav, window=(np.datetime64(HOUR[0]), np.datetime64(HOUR[1])))
+    window_only = gnss.read_rinex_nav(TL.nav, span=(np.datetime64(HOUR[0]), np.datetime64(HOUR[1])))
     _assert_same_records(window_only, nav3, (nav3.toe >= lo) & (nav3.toe <= hi))
 
 
@@ -54,8 +56,8 @@ def test_record_by_record_path_filters_the_same(tmp_path, nav3):
     head, _, body = text.partition("END OF HEADER")
     p = tmp_path / "BRDC_stripped.rnx"
     p.write_text(head + "END OF HEADER" + "\n".join(ln.rstrip() for ln in body.split("\n")))
-    stripped = gnss.read_rinex_nav(p, systems="GC", window=HOUR)
-    fast = gnss.read_rinex_nav(TL.nav, systems="GC", window=HOUR)
+    stripped = gnss.read_rinex_nav(p, systems="GC", span=HOUR)
+    fast = gnss.read_rinex_nav(TL.nav, systems="GC", span=HOUR)
     for name in _rinex._PER_RECORD:
         a, b = getattr(stripped, name), getattr(fast, name)
         assert np.array_equal(a, b, equal_nan=a.dtype.kind == "f"), name
@@ -64,7 +66,7 @@ def test_record_by_record_path_filters_the_same(tmp_path, nav3):
 def test_rinex2_navigation_file_filters_alike():
     full = gnss.read_rinex_nav(DS.nav["0759"])
     t = ("2005-04-02T00:00", "2005-04-02T02:00")
-    part = gnss.read_rinex_nav(DS.nav["0759"], systems="G", window=t)
+    part = gnss.read_rinex_nav(DS.nav["0759"], systems="G", span=t)
     lo, hi = (_gps_seconds(full, x) for x in t)
     _assert_same_records(part, full, (full.toe >= lo) & (full.toe <= hi))
     with pytest.raises(ValueError, match="holds no BeiDou ephemeris"):
@@ -92,7 +94,7 @@ def test_fixes_from_rinex2_files_are_unchanged():
 
 def test_window_outside_the_file_and_a_file_of_another_day(tmp_path, nav3):
     with pytest.raises(ValueError, match="holds no GPS ephemeris with toe from 2022-01-03"):
-        gnss.read_rinex_nav(TL.nav, systems="G", window=("2022-01-03", "2022-01-04"))
+        gnss.read_rinex_nav(TL.nav, systems="G", span=("2022-01-03", "2022-01-04"))
     # an observation file of another day: the message still names the navigation file's whole span
     lines = DS.obs["0759"].read_text().splitlines()
     moved = [ln.replace(" 05  4  2", " 05  4 12", 1) if ln.startswith(" 05  4  2") else ln for ln in lines]
@@ -106,11 +108,11 @@ def test_window_outside_the_file_and_a_file_of_another_day(tmp_path, nav3):
     (dict(systems=5), "string of system letters"),
     (dict(systems=""), "string of system letters"),
     (dict(systems="GR"), r"\['R'\] have no Keplerian records"),
-    (dict(window="2022-01-01"), "pair"),
-    (dict(window=("2022-01-01",)), "pair"),
-    (dict(window=(0, 3600)), "dates and times"),
-    (dict(window=("2022-01-01", "yesterday")), "not a date and time"),
-    (dict(window=("2022-01-02", "2022-01-01")), "end not before the start"),
+    (dict(span="2022-01-01"), "pair"),
+    (dict(span=("2022-01-01",)), "pair"),
+    (dict(span=(0, 3600)), "dates and times"),
+    (dict(span=("2022-01-01", "yesterday")), "not a date and time"),
+    (dict(span=("2022-01-02", "2022-01-01")), "end not before the start"),
 ])
 def test_bad_selection_arguments(kw, match):
     with pytest.raises(ValueError, match=match):
@@ -124,19 +126,19 @@ def _read_output(p: Path):
 
 def test_command_line_writes_the_fixes(tmp_path, obs3, nav3, capsys):
     out = tmp_path / "tlse.pos"
-    assert gnss._main(["spp", str(TL.obs), str(TL.nav), "--systems", "GEC", "--weights", "ura", "-o", str(out)]) == 0
+    assert _main(["spp", str(TL.obs), str(TL.nav), "--systems", "GEC", "--weights", "ura", "-o", str(out)]) == 0
     xyz, ns = _read_output(out)
     sol = gnss.single_point_positions(obs3, nav3, systems="GEC", weights="ura")
     assert xyz.shape == (120, 3) and np.abs(xyz - sol.positions).max() <= 5e-5
     assert np.array_equal(ns, sol.n_sats)
     first = out.read_text().splitlines()[2]
     assert first.startswith("2022/01/01 00:00:00.000 ")
-    assert gnss._main(["spp", str(TL.obs), str(TL.nav), "--systems", "GR"]) == 2
+    assert _main(["spp", str(TL.obs), str(TL.nav), "--systems", "GR"]) == 2
     assert "not supported" in capsys.readouterr().err
 
 
 def test_python_m_runs_as_a_program(tmp_path):
-    lib = str(Path(gnss.__file__).resolve().parents[1])
+    lib = str(Path(gnss.__file__).resolve().parents[2])
     env = dict(os.environ, PYTHONPATH=lib + os.pathsep + os.environ.get("PYTHONPATH", ""))
     r = subprocess.run([sys.executable, "-m", "mcsensors.gnss", "spp", str(DS.obs["0759"]), str(DS.nav["0759"])],
                        capture_output=True, text=True, env=env, check=True)
@@ -174,15 +176,15 @@ def test_number_conversion_is_that_of_float():
     (["spp", "missing.rnx", "b"], "does not exist"),
 ])
 def test_command_line_refuses_bad_arguments(argv, message, capsys):
-    assert gnss._main(argv) == 2
+    assert _main(argv) == 2
     assert message in capsys.readouterr().err
 
 
 def test_command_line_options_reach_the_fix(tmp_path, capsys):
-    assert gnss._main(["--help"]) == 0 and "usage: python -m mcsensors.gnss spp" in capsys.readouterr().out
+    assert _main(["--help"]) == 0 and "usage: python -m mcsensors.gnss spp" in capsys.readouterr().out
     out = tmp_path / "x.pos"
     args = ["spp", str(DS.obs["0759"]), str(DS.nav["0759"]), "--mask=10", "--weights", "none", "--no-tropo"]
-    assert gnss._main(args + ["--output", str(out)]) == 0
+    assert _main(args + ["--output", str(out)]) == 0
     xyz, ns = _read_output(out)
     sol = gnss.single_point_positions(DS.obs["0759"], DS.nav["0759"], elevation_mask_deg=10, weights=None,
                                       tropo=False)
