@@ -33,7 +33,9 @@ def _baseline(checkout: Path, students: int, assignments, jobs) -> float:
     py = checkout / ".venv" / "bin" / "python"
     if not py.exists():
         raise SystemExit(f"{checkout} has no .venv: run `make setup` there first")
-    cmd = [str(py), "-m", "mcsensors_instructor.course", "dryrun", "--students", str(students)]
+    # checkouts from before the instructors' tooling left the students' package have it there
+    tool = "mcsensors_instructor.course" if (checkout / "lib" / "mcsensors_instructor").is_dir() else "mcsensors.course"
+    cmd = [str(py), "-m", tool, "dryrun", "--students", str(students)]
     cmd += [f"--assignment={a}" for a in assignments or []] + ([f"--jobs={jobs}"] if jobs else [])
     t0 = time.monotonic()
     out = subprocess.run(cmd, cwd=checkout, capture_output=True, text=True)
