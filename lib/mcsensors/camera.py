@@ -746,9 +746,12 @@ class CameraCalibration(FitResult):
 
     def __post_init__(self):
         self.image_size = tuple(self.image_size)
-        offsets = np.cumsum([0, *(len(x) for x in self.image_points)])
         self.residuals = np.asarray(self.residuals, dtype=float).view(_ViewResiduals)
-        self.residuals._offsets = offsets
+        self.residuals._offsets = self._offsets()
+
+    def _offsets(self):
+        """Where each view's rows start in ``residuals`` (and where the last ends)."""
+        return np.cumsum([0, *(len(x) for x in self.image_points)])
 
     @property
     def K(self) -> np.ndarray:
@@ -789,7 +792,7 @@ class CameraCalibration(FitResult):
 
     def view_residuals(self, view: int) -> np.ndarray:
         """Reprojection errors ``projected − detected`` of one view, ``(N, 2)`` pixels (rows of ``residuals``)."""
-        return _view_slice(np.asarray(self.residuals), self.residuals._offsets, view)
+        return _view_slice(np.asarray(self.residuals), self._offsets(), view)
 
     def as_dict(self) -> dict:
         """Deprecated: ``fx fy cx cy k1 k2 p1 p2 k3 rms`` as plain floats; use ``to_dict()``."""
