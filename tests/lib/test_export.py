@@ -52,7 +52,8 @@ def test_compass_exporters_use_the_tables():
     for i in range(4):
         px4 = px4_names("mag", i)
         assert list(magnetometer.to_px4(cal, instance=i)) == px4["OFF"] + px4["SCALE"] + px4["ODIAG"]
-    keys = set(magnetometer.to_px4(cal)) | set(magnetometer.to_ardupilot(cal)) | set(magnetometer.to_ardupilot(cal, instance=1))
+    keys = (set(magnetometer.to_px4(cal)) | set(magnetometer.to_ardupilot(cal))
+            | set(magnetometer.to_ardupilot(cal, instance=1)))
     assert {n for n in DOCUMENTED if n.startswith(("CAL_MAG", "COMPASS"))} <= keys
 
 

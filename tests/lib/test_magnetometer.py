@@ -610,7 +610,8 @@ def test_ardupilot_compass_round_trip_of_a_fit():
     assert mag.to_ardupilot(back, instance=1) == pytest.approx(p)
     with pytest.raises(ValueError, match="instances"):
         mag.to_ardupilot(cal, instance=5)
-    with pytest.raises(ValueError, match=r"^ArduPilot parameter COMPASS_OFS_X is missing \(is compass 0 configured\?\)$"):
+    missing = r"^ArduPilot parameter COMPASS_OFS_X is missing \(is compass 0 configured\?\)$"
+    with pytest.raises(ValueError, match=missing):
         mag.from_ardupilot({}, instance=0)
     with pytest.raises(ValueError, match="^COMPASS_DIA/ODI of instance 1 do not form a positive definite matrix"):
         mag.from_ardupilot({**p, "COMPASS_DIA2_X": -1.0}, instance=1)
@@ -740,7 +741,8 @@ def test_old_spellings_of_calibrate_warn_and_agree():
     np.testing.assert_array_equal(old.params, new.params)
     with pytest.warns(DeprecationWarning, match=r"use calibrate\(samples, model='ellipsoid'\)"):
         mag.calibrate(raw, "ellipsoid")
-    with pytest.warns(DeprecationWarning, match=r"calibrate\(field_norm=\) is deprecated.*use calibrate\(target_norm=\)"):
+    with pytest.warns(DeprecationWarning,
+                      match=r"calibrate\(field_norm=\) is deprecated.*use calibrate\(target_norm=\)"):
         old = mag.calibrate(raw, model="ellipsoid", field_norm=0.5)
     np.testing.assert_array_equal(old.params, new.params)
     # a number where the model goes meant the norm (it used to fail with "unknown model 1.0")
@@ -763,7 +765,8 @@ def test_old_spellings_of_the_helpers_warn_and_agree():
     rng = np.random.default_rng(29)
     S = np.diag([1.2, 1.0, 0.8])
     new = mag.params_from_distortion([1, 2, 3], soft_iron=S, field=2.0, target_norm=0.5)
-    with pytest.warns(DeprecationWarning, match=r"(?s)params_from_distortion\(hard_iron, soft_iron=.*field=2.0, target_norm=0.5\)"):
+    with pytest.warns(DeprecationWarning,
+                      match=r"(?s)params_from_distortion\(hard_iron, soft_iron=.*field=2.0, target_norm=0.5\)"):
         np.testing.assert_array_equal(mag.params_from_distortion([1, 2, 3], S, 2.0, 0.5), new)
     with pytest.warns(DeprecationWarning, match="field_norm="):
         np.testing.assert_array_equal(mag.params_from_distortion([1, 2, 3], soft_iron=S, field=2.0,
@@ -772,7 +775,8 @@ def test_old_spellings_of_the_helpers_warn_and_agree():
     e = mag.fit_ellipsoid_algebraic(raw, method="quadric")
     with pytest.warns(DeprecationWarning, match=r"fit_ellipsoid_algebraic\(samples, method='quadric'\)"):
         np.testing.assert_array_equal(mag.fit_ellipsoid_algebraic(raw, "quadric").M, e.M)
-    with pytest.warns(DeprecationWarning, match=r"correction\(target_norm=0.5\)"):
+    with pytest.warns(DeprecationWarning,
+                      match=r"AlgebraicEllipsoid.correction\(0.5\) is .*correction\(target_norm=0.5\)"):
         np.testing.assert_array_equal(e.correction(0.5), e.correction(target_norm=0.5))
     with pytest.warns(DeprecationWarning, match=r"correction\(field_norm=\)"):
         np.testing.assert_array_equal(e.correction(field_norm=0.5), e.correction(target_norm=0.5))
@@ -787,7 +791,7 @@ def test_old_spellings_of_the_helpers_warn_and_agree():
             np.testing.assert_array_equal(f(*args), f(u, n=40))
     with pytest.warns(DeprecationWarning, match=r"use coverage\(directions, n=40, min_count=2\)"):
         assert mag.coverage(u, 40, 2) == mag.coverage(u, n=40, min_count=2)
-    with pytest.warns(DeprecationWarning, match="n=40"):
+    with pytest.warns(DeprecationWarning, match=r"sphere_sectors\(40\) is deprecated.*use sphere_sectors\(n=40\)$"):
         np.testing.assert_array_equal(mag.sphere_sectors(40)[1], mag.sphere_sectors(n=40)[1])
 
 

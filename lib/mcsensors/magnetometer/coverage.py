@@ -11,11 +11,12 @@ import numpy as np
 
 from .. import validation
 from .._compat import keyword_only
+from .model import _old_options
 
 __all__ = ["sphere_sectors", "sector_index", "sector_counts", "coverage"]
 
 
-@keyword_only(0)
+@_old_options("n", n=0)
 def sphere_sectors(*, n: int = 100) -> tuple[np.ndarray, np.ndarray]:
     """Leopardi's recursive zonal equal-area partition of the sphere into ``n`` sectors.
 

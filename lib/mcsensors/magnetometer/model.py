@@ -125,7 +125,7 @@ def _old_options(*names, n: int = 1):
     """
 
     def decorate(func):
-        name = func.__name__
+        name = func.__qualname__        # AlgebraicEllipsoid.correction for a method
         shown = ", ".join(p for p in list(inspect.signature(func).parameters)[:n] if p != "self")
 
         def call(items):
@@ -144,7 +144,8 @@ def _old_options(*names, n: int = 1):
                 moved, note = {"target_norm": extra[0]}, " (a number where the model goes: taken as target_norm)"
             if "field_norm" in kwargs:
                 if "target_norm" in kwargs or "target_norm" in moved:
-                    raise TypeError(f"{name}() got both field_norm= (deprecated) and target_norm=: pass only target_norm=")
+                    raise TypeError(f"{name}() got both field_norm= (deprecated) and target_norm=: "
+                                    "pass only target_norm=")
                 warn_deprecated(f"{name}(field_norm=)", f"{name}(target_norm=)")
                 kwargs["target_norm"] = kwargs.pop("field_norm")
             for k in moved:
