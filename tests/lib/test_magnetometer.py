@@ -279,6 +279,8 @@ def test_to_dict_round_trip():
         assert back.coverage == pytest.approx(cal.coverage) and back.converged
         np.testing.assert_allclose(back.std, cal.std)
         assert back.to_dict()["params"] == d["params"]
+        again = json.loads(json.dumps(back.to_dict(), allow_nan=False))   # no residuals: rms, costs None
+        assert again["rms"] is None and mag.MagCalibration.from_dict(again).radius == back.radius
     with pytest.raises(ValueError, match="needs parameter"):
         mag.MagCalibration.from_dict({"model": "sphere", "params": {"s": 1.0}})
     with pytest.raises(ValueError, match="holds a 'GyroCalibration'"):

@@ -251,7 +251,9 @@ class MagCalibration(TriaxialCalibration):
         d.setdefault("type", type(self).__name__)
         d.setdefault("version", 1)
         d.update(model=self.model, target_norm=float(self.target_norm), converged=bool(self.converged),
-                 message=self.message, radius=_finite(self.radius), coverage=_finite(self.coverage))
+                 message=self.message, radius=self.radius, coverage=self.coverage)
+        for k in ("rms", "cost_before", "cost_after", "radius", "coverage"):   # strict JSON: None, not NaN
+            d[k] = None if d.get(k) is None else _finite(d[k])
         return d
 
     @classmethod
@@ -285,11 +287,10 @@ class MagCalibration(TriaxialCalibration):
         radius = d.get("radius")
         unobs = tuple(d.get("unobservable", ()))
         return _calibration(model, params, target_norm=target, std=std,
-                            cost_before=float(d.get("cost_before", np.nan)),
-                            cost_after=float(d.get("cost_after", np.nan)),
+                            cost_before=_nan(d.get("cost_before")), cost_after=_nan(d.get("cost_after")),
                             rank=len(names) - len(unobs), unobservable=unobs,
                             radius=_radius(_matrices(params, model)[0], target) if radius is None else float(radius),
-                            coverage=np.nan if d.get("coverage") is None else float(d["coverage"]),
+                            coverage=_nan(d.get("coverage")),
                             converged=bool(d.get("converged", True)), message=str(d.get("message", "")))
 
 
@@ -300,6 +301,11 @@ def _finite(v):
     """``v`` as a float, ``None`` when NaN (strict JSON)."""
     v = float(v)
     return v if np.isfinite(v) else None
+
+
+def _nan(v) -> float:
+    """A saved float back: ``None`` (or a missing key) is NaN."""
+    return float("nan") if v is None else float(v)
 
 
 def _calibration(model, params, *, target_norm, std=None, **kw) -> MagCalibration:
