@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import functools
 import inspect
+import reprlib
 import warnings
 
 __all__ = ["deprecation_message", "warn_deprecated", "renamed", "keyword_only",
@@ -60,7 +61,8 @@ def renamed(**old_to_new):
     """
 
     def decorate(func):
-        name = func.__name__
+        # a constructor is named by its class, as the user wrote it
+        name = func.__qualname__.removesuffix(".__init__") if func.__name__ == "__init__" else func.__name__
 
         @functools.wraps(func)
         def wrapper(*args, **kwargs):
@@ -76,6 +78,10 @@ def renamed(**old_to_new):
         return wrapper
 
     return decorate
+
+
+_SHORT = reprlib.Repr()
+_SHORT.maxstring = _SHORT.maxother = 40
 
 
 def keyword_only(n: int):
@@ -120,9 +126,11 @@ def keyword_only(n: int):
                 for k in moved:
                     if k in kwargs:
                         raise TypeError(f"{name}() got {k} both by position and by keyword: pass {k}= only")
-                shown = ", ".join(positional)
-                old = f"{name}({shown}, " + ", ".join(map(repr, extra)) + ")"
-                new = f"{name}({shown}, " + ", ".join(f"{k}={v!r}" for k, v in moved.items()) + ")"
+                # the data stay by name, the values short (an array argument would fill the screen)
+                shown = [p for p in positional if p != "self"]
+                short = _SHORT.repr
+                old = f"{name}(" + ", ".join(shown + [short(v) for v in extra]) + ")"
+                new = f"{name}(" + ", ".join(shown + [f"{k}={short(v)}" for k, v in moved.items()]) + ")"
                 warn_deprecated(old, new)
                 kwargs.update(moved)
                 args = args[:n]

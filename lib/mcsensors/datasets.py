@@ -709,7 +709,7 @@ def _read_dataflash_cached(p):
     key = (str(p), p.stat().st_mtime_ns)
     if _DATAFLASH_CACHE.get("key") != key:
         types = ["IMU", "IMU2", "IMU3", "MAG", "MAG2", "MAG3", "BARO", "GPS", "CTUN", "ATT", "MODE"]
-        _DATAFLASH_CACHE.update(key=key, log=mavlink.read_dataflash(p, types))
+        _DATAFLASH_CACHE.update(key=key, log=mavlink.read_dataflash(p, types=types))
     return _DATAFLASH_CACHE["log"]
 
 

@@ -120,7 +120,7 @@ class Model:
 
 def test_helpers_on_methods():
     m = Model()
-    with pytest.warns(DeprecationWarning, match=r"use bias\(self, t, t_ref=1.0\)"):
+    with pytest.warns(DeprecationWarning, match=r"use bias\(t, t_ref=1.0\)"):
         assert m.bias(3.0, 1.0) == 2.0
     with pytest.warns(DeprecationWarning, match=r"use bias\(t_ref=\)"):
         assert m.bias(3.0, t0=2.0) == 1.0

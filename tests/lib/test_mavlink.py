@@ -88,8 +88,6 @@ def test_dataflash_error_paths(tmp_path, dataflash):
         dataflash.vector("BARO", "Acc")
 
 
-# datasets.py:712 still passes types by position until the lead applies WP5's merge note; then drop this mark
-@pytest.mark.filterwarnings(r"ignore:mcsensors. read_dataflash\(path, \[:DeprecationWarning")
 def test_loader_gives_the_course_arrays():
     log = datasets.load_ardupilot_pixhawk_dataflash()
     assert [im.acc.shape for im in log.imu] == [(11916, 3)] * 3

@@ -124,12 +124,10 @@ def test_moved_helpers_equal_the_triaxial_ones():
     J = rng.standard_normal((50, 4)) * [1e-3, 1.0, 1e4, 1.0]
     JtJ = J.T @ J
     sv, rank = results.normalised_singular_values(JtJ)
-    sv0, rank0 = triaxial._normalised_rank(JtJ)
-    assert np.array_equal(sv, sv0) and rank == rank0
-    free = np.array([True, True, False, True])
-    r = rng.standard_normal(50)
-    for a, b in zip(results.free_covariance(JtJ, r, free, 50), triaxial.free_covariance(JtJ, r, free, 50)):
-        assert np.array_equal(a, b, equal_nan=True)
+    assert sv[0] >= sv[-1] > 0 and rank == 4
+    # triaxial uses the shared helpers, not copies of them
+    assert triaxial.free_covariance is results.free_covariance
+    assert triaxial.parameter_table is results.parameter_table
 
 
 # -- saving ------------------------------------------------------------------------------------

@@ -5,7 +5,7 @@ import re
 import numpy as np
 import pytest
 
-from mcsensors import gnss, mavlink, noise, static, thermal, triaxial, ultrasonic
+from mcsensors import gnss, noise, static, thermal, triaxial
 from mcsensors import validation as v
 
 
@@ -68,10 +68,13 @@ def test_series_accepts_lists_arrays_nan_and_scalars():
     assert v.series(2.0, "h (m)", scalar=True).shape == ()
 
 
-@pytest.mark.parametrize("bad, allow_nan", [([1.0, np.nan], False), ([1.0, np.inf], True), ([np.inf], False)])
-def test_series_messages_are_ultrasonic_array(bad, allow_nan):
-    same_message(ultrasonic._array, lambda: v.series(bad, "d (m)", allow_nan=allow_nan), bad, "d (m)",
-                 allow_nan=allow_nan)
+# the wording of ultrasonic._array, which WP5 replaced by series (ultrasonic._values delegates to it)
+@pytest.mark.parametrize("bad, allow_nan, message", [([1.0, np.nan], False, "contains NaN or inf (first at index 1)"),
+                                                     ([1.0, np.inf], True, "contains inf (first at index 1)"),
+                                                     ([np.inf], False, "contains NaN or inf (first at index 0)")])
+def test_series_messages_are_ultrasonic_array(bad, allow_nan, message):
+    with pytest.raises(ValueError, match="^" + re.escape("d (m) " + message) + "$"):
+        v.series(bad, "d (m)", allow_nan=allow_nan)
 
 
 def test_series_shape_length_and_non_numbers():
@@ -81,14 +84,16 @@ def test_series_shape_length_and_non_numbers():
         v.series(np.zeros((2, 2)), "h (m)", scalar=True)
     with pytest.raises(ValueError, match="rho has 1 values, at least 3 are needed"):
         v.series([1.0], "rho", min_len=3)
-    same_message(ultrasonic._array, lambda: v.series("abc", "d (m)"), "abc", "d (m)")
+    with pytest.raises(ValueError, match=r"^d \(m\) must be numbers, got str$"):
+        v.series("abc", "d (m)")
 
 
 def test_same_length_broadcasts_scalars_and_keeps_ultrasonic_wording():
     assert v.same_length(d=np.zeros(5), theta=np.zeros(5), phi=0.0) == (5,)
     assert v.same_length(a=1.0) == ()
-    kw = dict(d=np.zeros(5), theta=np.zeros(4))
-    same_message(lambda: ultrasonic._same_shape(**kw), lambda: v.same_length(**kw))
+    with pytest.raises(ValueError, match="^" + re.escape("array lengths do not match: d (5,), theta (4,); pass one "
+                                                         "value per sample (or a scalar)") + "$"):
+        v.same_length(d=np.zeros(5), theta=np.zeros(4))
 
 
 # -- times -------------------------------------------------------------------------------------
@@ -210,8 +215,8 @@ def test_file(tmp_path):
     f.write_bytes(b"")
     assert v.file(f, "a MAVLink .tlog") == f and v.file(str(f)) == f
     missing = tmp_path / "b.tlog"
-    same_message(mavlink._check_file, lambda: v.file(missing, "a MAVLink .tlog"), missing, "a MAVLink .tlog",
-                 exc=FileNotFoundError)
+    with pytest.raises(FileNotFoundError, match=re.escape(f"{missing} does not exist (expected a MAVLink .tlog)") + "$"):
+        v.file(missing, "a MAVLink .tlog")      # mavlink._check_file's wording (mavlink now calls v.file)
     with pytest.raises(FileNotFoundError, match=r"b.tlog does not exist$"):
         v.file(missing)
     with pytest.raises(FileNotFoundError, match=r"is a directory, not a file \(expected a log\)"):

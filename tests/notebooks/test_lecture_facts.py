@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from mcsensors import accelerometer, barometer, gyroscope, triaxial, ultrasonic
+from mcsensors import accelerometer, barometer, gyroscope, optimize, triaxial, ultrasonic
 
 LECTURES = Path(__file__).resolve().parents[2] / "lectures"
 
@@ -72,8 +72,8 @@ def test_calibrate_runs_the_librarys_own_lm_and_minpack_agrees(monkeypatch):
     raw = accelerometer.simulate_static_poses(truth, n_poses=12, samples_per_pose=50, noise_std=0.01,
                                               model="diagonal", rng=np.random.default_rng(4))
     calls = []
-    own = triaxial.levenberg_marquardt
-    monkeypatch.setattr(triaxial, "levenberg_marquardt", lambda *a, **k: calls.append(1) or own(*a, **k))
+    own = optimize.levenberg_marquardt
+    monkeypatch.setattr(optimize, "levenberg_marquardt", lambda *a, **k: calls.append(1) or own(*a, **k))
     cal = accelerometer.calibrate(raw, g=9.8)
     assert calls, "accelerometer.calibrate should run mcsensors.optimize.levenberg_marquardt"
     ref = triaxial.fit_norm(raw, 9.8, solver="minpack")
