@@ -53,7 +53,7 @@ def assert_close(name: str, got, want, *, atol: float = 0.0, rtol: float = 1e-6)
 
 # ---- the student's side of out-of-process grading -----------------------------------------------
 #
-# While an instructor grades, the grader (``mcsensors.verdicts``, in the instructors' edition) chooses
+# While an instructor grades, the grader (``mcsensors_instructor.verdicts``, in the instructors' edition) chooses
 # the inputs of the hidden checks from the course's secret and hands them to the kernel in a file
 # named by ``MCSENSORS_GRADING_INPUTS``. The kernel only *evaluates* the student's functions and
 # values on them and prints the results as plain data (numbers and arrays, no pickles); the grader,

@@ -1,4 +1,4 @@
-"""Hidden checks of assignment 01 (instructors' edition only; see mcsensors.verdicts).
+"""Hidden checks of assignment 01 (instructors' edition only; see mcsensors_instructor.verdicts).
 
 Each check asks the student's kernel for answers on inputs drawn from the course secret and
 compares them, here in the grader's process, with the reference library.
