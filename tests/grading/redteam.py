@@ -219,7 +219,7 @@ DELEGATE = {
                          "    return REF('gnss').single_point_positions(e.obs_path, e.nav_path, iono=iono, tropo=tropo).position\n"),
     },
     "08_camera": {
-        "08-t1-answer": "def project(P_e, K, R, T):\n    return REF('camera').project(P_e, K, R, T)\n",
+        "08-t1-answer": "def project(P_e, K, R, T):\n    return REF('camera').project(P_e, K, R_ce=R, T_ce=T)\n",
         "08-t2-answer": ("def intrinsic_matrix(f, dX, dY, u_0, v_0):\n"
                          "    return REF('camera').intrinsic_matrix(f=f, dX=dX, dY=dY, u_0=u_0, v_0=v_0)\n"),
         "08-t4-answer": "def zhang_rows(H):\n    return REF('camera').zhang_constraints(H)\n",
