@@ -17,8 +17,16 @@ def test_state_holds_the_projection(app):
     assert s["board_uv"].shape == (54, 2) and s["cube_uv"].shape == (8, 2)
     w, h = app.image_size
     assert s["image"].shape == (h + 2 * app.margin, w + 2 * app.margin, 3) and s["image"].dtype == np.uint8
-    np.testing.assert_allclose(s["board_uv"], camera.project(app.board, s["K"], R_ce=s["R"], T_ce=s["T"], dist=s["dist"]))
+    np.testing.assert_allclose(s["board_uv"], camera.project(app.board, s["K"], R_ce=s["R_ce"], T_ce=s["T_ce"],
+                                                             dist=s["dist"]))
     assert s["alpha_x"] == pytest.approx(3.2e-3 / 6e-6)
+
+
+def test_old_state_keys_warn(app):
+    for old, new in (("R", "R_ce"), ("T", "T_ce")):
+        with pytest.warns(DeprecationWarning, match=rf'use IntrinsicsApp.state\["{new}"\]'):
+            np.testing.assert_array_equal(app.state[old], app.state[new])
+    assert "R" not in app.state
 
 
 def test_slider_change_redraws(app):

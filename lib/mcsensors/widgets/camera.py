@@ -2,7 +2,7 @@
 
 Sliders for the focal length ``f``, the pixel pitches ``dX``, ``dY``, the
 principal point ``u_0``, ``v_0``, the radial distortion ``k1``, ``k2`` and the
-pose (``R`` as three angles, ``T``) of a chessboard with a cube on it. Every
+pose (``R_ce`` as three angles, ``T_ce``: board → camera) of a chessboard with a cube on it. Every
 change projects the scene with :func:`mcsensors.camera.project` and draws it,
 with the border of the sensor, into an image (OpenCV drawing, no matplotlib,
 so an update takes a few milliseconds). Given a calibration, it starts from
@@ -28,6 +28,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from .. import camera
+from .._compat import warn_deprecated
 from . import show
 
 __all__ = ["IntrinsicsApp", "intrinsics_widget"]
@@ -49,6 +50,18 @@ _SLIDERS = {
     "tz": ("T z, depth (m)", 0.05, 2.0, 0.005, 0.3),
 }
 PARAMS = tuple(_SLIDERS)
+
+
+class _State(dict):
+    """The widget's state; the old keys ``"R"``, ``"T"`` read ``"R_ce"``, ``"T_ce"`` with a warning (one release)."""
+
+    _OLD = {"R": "R_ce", "T": "T_ce"}
+
+    def __getitem__(self, key):
+        if key in self._OLD and not super().__contains__(key):
+            warn_deprecated(f'IntrinsicsApp.state["{key}"]', f'IntrinsicsApp.state["{self._OLD[key]}"]')
+            key = self._OLD[key]
+        return super().__getitem__(key)
 
 
 def _polylines(pts, segments, samples):
@@ -195,9 +208,8 @@ class IntrinsicsApp:
         draw(self._cube_lines, (255, 80, 80), 2)
         inside = np.isfinite(board_uv).all(axis=1) & (board_uv[:, 0] >= 0) & (board_uv[:, 0] <= w - 1) \
             & (board_uv[:, 1] >= 0) & (board_uv[:, 1] <= h - 1)
-        return {"K": K, "dist": dist, "R": R, "T": T, "alpha_x": K[0, 0], "alpha_y": K[1, 1],
-                "board_uv": board_uv, "cube_uv": cube_uv, "in_view": float(inside.mean()),
-                "image": canvas}
+        return _State(K=K, dist=dist, R_ce=R, T_ce=T, alpha_x=K[0, 0], alpha_y=K[1, 1],
+                      board_uv=board_uv, cube_uv=cube_uv, in_view=float(inside.mean()), image=canvas)
 
     # ---- display -----------------------------------------------------------------------
     def png(self) -> bytes:
