@@ -177,7 +177,7 @@ def module_getattr(module_name: str, moved: dict):
     Examples
     --------
     >>> __getattr__ = module_getattr("mcsensors.gyroscope",
-    ...     {"IMU_TK_XSENS_OUTPUT": ("mcsensors.gyroscope.reference.imu_tk_xsens()", lambda: {"T": 1})})
+    ...     {"IMU_TK_XSENS_OUTPUT": ("mcsensors.gyroscope.reference.imu_tk_xsens_output()", lambda: {"T": 1})})
     >>> import warnings
     >>> with warnings.catch_warnings():
     ...     warnings.simplefilter("ignore", DeprecationWarning)
