@@ -39,7 +39,7 @@ class ImuCalibration(ShortRepr):
     def converged(self) -> bool:
         """Both fits converged."""
         # getattr: a TriaxialCalibration that predates FitResult has no converged flag (its fit had none).
-        return bool(getattr(self.acc, "converged", True)) and bool(self.gyro.converged)
+        return bool(self.acc.converged) and bool(self.gyro.converged)
 
     def apply(self, acc_raw, gyro_raw):
         """Calibrated specific force (m/s²) and rate (rad/s)."""

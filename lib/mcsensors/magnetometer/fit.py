@@ -155,11 +155,6 @@ class Quality(ShortRepr):
     checks: dict = field(default_factory=dict)
 
 
-# The fields a FitResult-based TriaxialCalibration has (params, names, converged, message, checks, ...),
-# so that MagCalibration works on the classic dataclass base and on the FitResult one alike.
-_BASE_FIELDS = {f.name for f in fields(TriaxialCalibration)}
-
-
 @dataclass
 class MagCalibration(TriaxialCalibration):
     """A magnetometer calibration ``m = T_c K_c (m' + b'_c)`` with its fitted radius and quality.
@@ -199,28 +194,6 @@ class MagCalibration(TriaxialCalibration):
     quality: Quality | None = None
     stages: dict = field(default_factory=dict)
     algebraic: AlgebraicEllipsoid | None = None
-    if "converged" not in _BASE_FIELDS:    # the classic base: what FitResult will give (API-PLAN §3.2)
-        converged: bool = True
-        message: str = ""
-        checks: dict = field(default_factory=dict)
-
-    if "names" not in _BASE_FIELDS:
-        @property
-        def names(self) -> tuple:
-            """The parameter names, in the order of ``params``."""
-            return self.param_names
-
-    if not hasattr(TriaxialCalibration, "passed"):
-        @property
-        def passed(self) -> bool:
-            """``converged`` and every quality check passed."""
-            return bool(self.converged) and all(bool(v) for v in self.checks.values())
-
-    @property
-    def A(self) -> np.ndarray:
-        """The whole correction matrix ``T_c K_c``."""
-        return self.T @ self.K
-
     @property
     def center(self) -> np.ndarray:
         """Hard-iron offset as flight stacks store it: the centre of the raw ellipsoid, ``−b'_c`` (raw units)."""
@@ -318,12 +291,11 @@ def _calibration(model, params, *, target_norm, std=None, **kw) -> MagCalibratio
                 std=np.full(n, np.inf) if std is None else std, covariance=np.full((n, n), np.nan),
                 singular_values=np.full(n, np.nan), rank=n, unobservable=())
     args.update(kw)
-    args["names" if "names" in _INIT else "param_names"] = names
-    unknown = set(args) - _INIT - {"rank"}
+    args["names"] = names
+    unknown = set(args) - _INIT
     if unknown:
         raise TypeError(f"MagCalibration has no field(s) {sorted(unknown)}")
-    # rank: a field of the classic base, derived (from singular_values) where a base has no such field
-    return MagCalibration(**{k: v for k, v in args.items() if k in _INIT})
+    return MagCalibration(**args)
 
 
 def _split(params, model):
@@ -606,7 +578,7 @@ def calibrate(samples, *, model: str = "diagonal", target_norm: float | None = N
         base = fit_norm(x, target, model=model, x0=x0, what="magnetometer samples", solver=solver)
         params, r, nfev = base.params, base.residuals, base.iterations
         # the classic TriaxialCalibration has no convergence flag (a FitResult-based one has)
-        converged, why = bool(getattr(base, "converged", True)), getattr(base, "message", "")
+        converged, why = base.converged, base.message
         stages = {model: base.rms}
         free = np.ones(len(names), bool)
         if model == "lecture":
