@@ -38,7 +38,6 @@ class ImuCalibration(ShortRepr):
     @property
     def converged(self) -> bool:
         """Both fits converged."""
-        # getattr: a TriaxialCalibration that predates FitResult has no converged flag (its fit had none).
         return bool(self.acc.converged) and bool(self.gyro.converged)
 
     def apply(self, acc_raw, gyro_raw):
