@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import validation
+from ..results import ShortRepr
 from ._constants import C
 from .coordinates import azimuth_elevation, ecef_to_geodetic
 from .measurement import _geometric_range
@@ -21,7 +22,7 @@ from .spp import _check_weights_mask, PositionSolutions, prepare_epochs, _solve_
 # ---- DGPS ------------------------------------------------------------------------------------------------
 
 @dataclass
-class PseudorangeCorrections:
+class PseudorangeCorrections(ShortRepr):
     """Pseudorange corrections of a base station: ``PRC = ρ_model − ρ_measured`` per epoch and satellite.
 
     ``prc[m, s]`` (m) is what to *add* to a user's pseudorange (corrected for

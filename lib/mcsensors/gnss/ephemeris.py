@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from .._compat import keyword_only
+from ..results import ShortRepr
 from ._constants import C, GM, GPS_ORBIT_RADIUS, OMEGA_E
 from ._rinex import SECONDS_PER_WEEK, BroadcastEphemerides, PreciseOrbits
 from .coordinates import ecef_to_geodetic  # noqa: F401 (also the examples)
@@ -294,7 +295,7 @@ SISRE_WEIGHTS = {"G": (0.98, 1 / 49), "C": (0.98, 1 / 54), "E": (0.98, 1 / 61)}
 
 
 @dataclass
-class OrbitErrors:
+class OrbitErrors(ShortRepr):
     """Broadcast minus precise satellite orbits and clocks, in the satellite's radial / along / cross frame.
 
     Arrays are ``(M, S)`` for the ``M`` times ``tow`` and the ``S`` satellites ``sats``,

@@ -11,7 +11,7 @@ import numpy as np
 
 from .. import validation
 from .._compat import keyword_only, warn_deprecated
-from ..results import FitResult
+from ..results import FitResult, ShortRepr
 from ._constants import C, OMEGA_E
 from .coordinates import _enu_matrix_of, azimuth_elevation, ecef_to_enu
 from .measurement import _rows3, sagnac_rotation
@@ -27,7 +27,7 @@ class PoorGeometryWarning(UserWarning):
 # ---- DOP and the least-squares fix ----------------------------------------------------------
 
 @dataclass
-class DOP:
+class DOP(ShortRepr):
     """Dilution of precision: how the geometry amplifies pseudorange errors into the fix.
 
     With ``H = [−u_k^T, 1]`` (unit line-of-sight vectors ``u_k`` in local ENU)

@@ -10,6 +10,7 @@ import numpy as np
 
 from .. import validation
 from .._compat import keyword_only
+from ..results import ShortRepr
 from ._constants import C, GPS_ORBIT_RADIUS, OMEGA_E
 from .coordinates import _enu_matrix_of, azimuth_elevation, geodetic_to_ecef  # noqa: F401 (also the examples)
 
@@ -182,7 +183,7 @@ GRADES = {
 
 
 @dataclass
-class Measurement:
+class Measurement(ShortRepr):
     """Simulated GPS output ``ᵉp_GPS = ᵉp + b_p + n_p`` at the receiver's update times."""
 
     t: np.ndarray

@@ -37,7 +37,7 @@ from .atmosphere import klobuchar, klobuchar_bds, saastamoinen
 # ---- real observations: epochs, single-point positioning -----------------------------------------------
 
 @dataclass
-class EpochData:
+class EpochData(ShortRepr):
     """Per-epoch inputs of the fix, from a RINEX observation and a navigation file.
 
     Arrays are ``(M, S)`` for ``M`` epochs and the ``S`` satellites ``prns``; NaN
