@@ -600,7 +600,7 @@ def test_old_spellings_warn_and_still_work(session):
 
 
 def test_old_positional_options_warn():
-    with pytest.warns(DeprecationWarning, match=r"use simulate_session\(, acc_params=None, gyro_params="):
+    with pytest.warns(DeprecationWarning, match=r"use simulate_session\(acc_params=None, gyro_params="):
         s = gy.simulate_session(None, TRUTH, 3, rng=np.random.default_rng(0))
     assert len(s.static_bounds) == 4
     # calibrate_imu(t, acc, gyro, g, t_init): both options keyword-only now; the old call gives the old answer.

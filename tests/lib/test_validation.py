@@ -5,7 +5,7 @@ import re
 import numpy as np
 import pytest
 
-from mcsensors import gnss, noise, static, thermal, triaxial
+from mcsensors import noise, static, thermal, triaxial
 from mcsensors import validation as v
 
 
@@ -50,15 +50,19 @@ def test_samples_min_rows_and_non_numbers():
 def test_vector_accepts_lists_and_arrays_and_keeps_gnss_wording():
     assert v.vector((1, 2, 3), "r").tolist() == [1.0, 2.0, 3.0]
     assert v.vector(np.arange(4), "q", size=4).shape == (4,)
-    for bad in ([1, 2], [[1, 2, 3]], [np.nan, 0, 0]):
-        same_message(gnss._vec3, lambda: v.vector(bad, "x_ref", what="one ECEF position"), bad, "x_ref")
+    for bad, msg in (([1, 2], "x_ref must be one ECEF position of shape (3,), got (2,)"),
+                     ([[1, 2, 3]], "x_ref must be one ECEF position of shape (3,), got (1, 3)"),
+                     ([np.nan, 0, 0], "x_ref contains NaN or inf")):
+        with pytest.raises(ValueError, match=re.escape(msg)):   # the wording gnss had (gnss now calls vector)
+            v.vector(bad, "x_ref", what="one ECEF position")
 
 
 def test_trailing3():
     assert v.trailing3([1, 2, 3], "v").shape == (3,)
     assert v.trailing3(np.zeros((2, 4, 3)), "v").shape == (2, 4, 3)
-    for bad in ([1, 2], np.zeros((3, 2)), 5.0):
-        same_message(gnss._last3, lambda: v.trailing3(bad, "v"), bad, "v")
+    for bad, shape in (([1, 2], (2,)), (np.zeros((3, 2)), (3, 2)), (5.0, ())):
+        with pytest.raises(ValueError, match=re.escape(f"v must have shape (3,) or (N, 3), got {shape}")):
+            v.trailing3(bad, "v")                                 # the wording gnss had
 
 
 # -- series, same_length -----------------------------------------------------------------------

@@ -130,7 +130,7 @@ def test_a_common_range_delay_goes_into_the_clock_and_a_low_elevation_one_pushes
     _, el = gnss.azimuth_elevation(rx, sats)
 
     def up_and_clock(delay):
-        fix = gnss.solve_position(sats, gnss.pseudorange(sats, rx, 100.0, tropo=delay))
+        fix = gnss.solve_position(sats, gnss.pseudorange(sats, rx, clock_bias=100.0, tropo=delay))
         return gnss.ecef_to_enu(fix.position, rx)[2], fix.clock_bias - 100.0
 
     up, clock = up_and_clock(np.full(len(sats), 10.0))
