@@ -344,6 +344,9 @@ class FitResult(ShortRepr):
                     f"this dict holds a {kind!r}, not a {cls.__name__}: load it with {kind}.from_dict"
                 )
             target = sub
+            # a subclass that knows how to rebuild itself (its matrices, its model) does it
+            if target.from_dict.__func__ is not FitResult.from_dict.__func__:
+                return target.from_dict(d)
         version = d.get("version", 1)
         if version > target._version:
             raise ValueError(
