@@ -1,4 +1,4 @@
-"""The flight stacks' parameter names, in one place (issue 20, API-PLAN §5).
+"""The flight stacks' parameter names, in one place (issue 20).
 
 Every exporter (``to_px4``, ``to_ardupilot`` of each sensor) takes its keys from
 these tables, so the same key means the same thing in every module and no

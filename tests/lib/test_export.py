@@ -6,7 +6,7 @@ import pytest
 from mcsensors import accelerometer, magnetometer
 from mcsensors.export import ardupilot_names, offsets_scales, px4_names
 
-# From the PX4 and ArduPilot parameter references (API-PLAN §5): no table may invent a key.
+# From the PX4 and ArduPilot parameter references: no table may invent a key.
 DOCUMENTED = {
     "CAL_ACC0_XOFF", "CAL_ACC0_XSCALE", "CAL_GYRO0_XOFF", "CAL_MAG0_XOFF", "CAL_MAG0_XSCALE", "CAL_MAG0_XODIAG",
     "CAL_MAG0_YODIAG", "CAL_MAG0_ZODIAG", "INS_ACCOFFS_X", "INS_ACCSCAL_X", "INS_GYROFFS_X", "INS_GYR2OFFS_X",

@@ -450,7 +450,7 @@ def test_gyro_calibration_is_a_fit_result(session):
     cal = gy.calibrate(*_args(session), t_init=20.0)
     assert cal.converged and cal.passed and cal.message == ""
     assert cal.names == gy.param_names("full")
-    # Singular values of the column-normalised Jacobian, as every other fit (API-PLAN §1.11).
+    # Singular values of the column-normalised Jacobian, as every other fit.
     assert cal.singular_values[0] >= cal.singular_values[-1] > 0
     assert 1.0 <= cal.condition < 1e3
     np.testing.assert_allclose(cal.A, cal.T @ cal.K)

@@ -43,7 +43,7 @@ def test_calibration_same_with_both_solvers(model):
         triaxial.fit_norm(raw, acc.G, solver="newton")
 
 
-# -- optimize.solve, the one entry point (issue 20, API-PLAN §3.3) ---------------------------------
+# -- optimize.solve, the one entry point (issue 20) ---------------------------------
 import warnings  # noqa: E402
 
 from mcsensors.optimize import ConvergenceWarning, LMResult, solve  # noqa: E402
@@ -59,7 +59,7 @@ def _exp_problem(seed=0):
     return fun, jac, np.array([1.0, 1.0, 0.0])
 
 
-# Each caller's options today (API-PLAN §3.3 table): solve must give their x bit for bit.
+# Each caller's options: solve must give their x bit for bit.
 LM_OPTIONS = [{}, {"lam0": 1e-2}, {"lam0": 1e-3}, {"max_iter": 7}]
 MINPACK_OPTIONS = [
     {"x_scale": "jac", "xtol": 1e-12, "ftol": 1e-12, "gtol": 1e-12, "max_nfev": 600},

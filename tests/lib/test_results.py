@@ -10,7 +10,7 @@ from mcsensors import results, triaxial
 from mcsensors.results import MAX_REPR, FitResult, ShortRepr
 
 
-# Small stand-ins for the classes that will derive from the base (issue 20, API-PLAN §3.2).
+# Small stand-ins with the shapes of the classes that derive from the base (ThermalModel, TriaxialCalibration).
 @dataclass
 class Thermalish(FitResult):
     """Like ThermalModel: positional fields of its own, and ``residuals`` re-declared (default None)."""

@@ -72,7 +72,7 @@ def test_series_accepts_lists_arrays_nan_and_scalars():
     assert v.series(2.0, "h (m)", scalar=True).shape == ()
 
 
-# the wording of ultrasonic._array, which WP5 replaced by series (ultrasonic._values delegates to it)
+# the wording ultrasonic had (it calls series now, through ultrasonic._values)
 @pytest.mark.parametrize("bad, allow_nan, message", [([1.0, np.nan], False, "contains NaN or inf (first at index 1)"),
                                                      ([1.0, np.inf], True, "contains inf (first at index 1)"),
                                                      ([np.inf], False, "contains NaN or inf (first at index 0)")])

@@ -1,4 +1,4 @@
-"""A gyroscope calibration in the tools' own parameters: imu_tk, PX4 and ArduPilot (API-PLAN §5).
+"""A gyroscope calibration in the tools' own parameters: imu_tk, PX4 and ArduPilot.
 
 * imu_tk's ``CalibratedTriad`` corrects ``ω = T K (ω' − b)`` with
   ``T = [[1, −mis_yz, mis_zy], [mis_xz, 1, −mis_zx], [−mis_xy, mis_yx, 1]]``, so
