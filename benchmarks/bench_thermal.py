@@ -36,10 +36,10 @@ def dorveaux_vs_lm(sizes):
     for n in sizes:
         raw = acc.simulate_static_poses(TRUTH, n_poses=30, samples_per_pose=n // 30, noise_std=0.02,
                                         model="triangular", rng=rng)
-        d = dorveaux.calibrate(raw, acc.G, tol=1e-14)
-        lm = acc.calibrate(raw, acc.G, model="triangular")
-        td = best_of(lambda: dorveaux.calibrate(raw, acc.G, tol=1e-14), 3)
-        tl = best_of(lambda: acc.calibrate(raw, acc.G, model="triangular"), 3)
+        d = dorveaux.calibrate(raw, target_norm=acc.G, tol=1e-14)
+        lm = acc.calibrate(raw, g=acc.G, model="triangular")
+        td = best_of(lambda: dorveaux.calibrate(raw, target_norm=acc.G, tol=1e-14), 3)
+        tl = best_of(lambda: acc.calibrate(raw, g=acc.G, model="triangular"), 3)
         print(f"{len(raw):>9} {td:13.4f} {d.iterations:5d} {tl:9.4f} {lm.iterations:5d} {td / tl:6.1f}x "
               f"{np.abs(d.params - lm.params).max():9.1e}")
 
@@ -52,12 +52,12 @@ def fast_vs_literal(n, iters):
     def fast():
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", dorveaux.ConvergenceWarning)
-            return dorveaux.calibrate(raw, 1.0, x0="identity", max_iter=iters, tol=0.0)
+            return dorveaux.calibrate(raw, target_norm=1.0, x0="identity", max_iter=iters, tol=0.0)
 
     tf = best_of(fast, 3)
     tl = best_of(lambda: dorveaux.iterate_composed(raw, 1.0, iters), 3)
     A, B, _ = dorveaux.iterate_composed(raw, 1.0, iters)
-    same = np.allclose(fast().A, A, atol=1e-9) and np.allclose(fast().B, B, atol=1e-9)
+    same = np.allclose(fast().A_composed, A, atol=1e-9) and np.allclose(fast().B_composed, B, atol=1e-9)
     print(f"\n2. Dorveaux, {iters} iterations on {len(raw)} samples: fast form {tf:.4f} s, "
           f"literal loop {tl:.4f} s, speed-up {tl / tf:.1f}x, same iterates: {same}")
 
