@@ -366,13 +366,6 @@ class OffsetDrift(FitResult):
         """``ḃ`` (m/s)."""
         return float(self.params[1])
 
-    @property
-    def rms(self) -> float:
-        """RMS (m) of the residuals where there was a reference (the NaN rows are left out)."""
-        r = np.asarray(self.residuals, dtype=float)
-        r = r[np.isfinite(r)]
-        return float(np.sqrt(np.mean(r ** 2))) if r.size else float("nan")
-
     def bias(self, t):
         """The fitted bias ``b_0 + ḃ (t − t_ref)`` at times ``t``."""
         return self.offset + self.drift * (np.asarray(t, float) - self.t_ref)

@@ -266,7 +266,8 @@ class FitResult(ShortRepr):
     def rms(self) -> float:
         """``sqrt(mean_k ‖r_k‖²)`` over the rows of ``residuals`` (NaN without residuals).
 
-        For 1-D residuals this is the usual RMS.
+        For 1-D residuals this is the usual RMS. Rows that hold NaN stand for samples
+        without a residual (no reference there, a satellite left out) and are left out.
         """
         r = self.residuals
         if r is None:
@@ -275,6 +276,9 @@ class FitResult(ShortRepr):
         if r.size == 0:
             return float("nan")
         r = r.reshape(len(r), -1) if r.ndim > 0 else r.reshape(1, 1)
+        r = r[~np.isnan(r).any(axis=1)]
+        if r.size == 0:
+            return float("nan")
         return float(np.sqrt(np.mean(np.sum(r ** 2, axis=1))))
 
     @property

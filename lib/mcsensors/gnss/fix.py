@@ -191,13 +191,6 @@ class PositionFix(FitResult):
             self.std = np.sqrt(np.clip(np.diag(cov), 0.0, None))
 
     @property
-    def rms(self) -> float:
-        """RMS of the residuals of the satellites used (m); NaN without residuals."""
-        r = np.asarray(self.residuals, dtype=float)
-        r = r[np.isfinite(r)]
-        return float(np.sqrt(np.mean(r * r))) if r.size else float("nan")
-
-    @property
     def chi2_ok(self) -> bool:
         """Deprecated spelling of ``checks["chi2"]``."""
         warn_deprecated("PositionFix.chi2_ok", "PositionFix.checks['chi2'] (or .passed)")
